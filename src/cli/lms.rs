@@ -1,0 +1,10 @@
+//! `roadscan lms` (being built).
+
+use std::process::ExitCode;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: Args) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("`roadscan lms` is being built")
+}

@@ -1,0 +1,57 @@
+//! Command-line verbs of the `roadscan` binary; each verb lives in its own file.
+
+mod decode;
+mod lms;
+mod sim;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Exit code for a failure that scripts can tell from success (0) and usage errors (2, clap's).
+pub const EXIT_FAILURE: u8 = 1;
+
+/// roadscan — mobile road-survey acquisition: SICK LMS111/LMS400, GPS, IMU, odometer.
+#[derive(Debug, Parser)]
+#[command(name = "roadscan", version, about, long_about = None)]
+pub struct Cli {
+    /// More log output (-v info, -vv debug, -vvv trace); RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the sensor emulator (LMS111 and LMS400 over TCP).
+    Sim(sim::Args),
+    /// Talk to a SICK scanner from the shell: identity, configuration, scans, streaming.
+    Lms(lms::Args),
+    /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
+    Decode(decode::Args),
+}
+
+/// Logs go to stderr through `tracing`, so stdout stays clean for JSON.
+pub fn init_logging(verbose: u8) {
+    let default = match verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+}
+
+pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Sim(args) => sim::run(args),
+        Command::Lms(args) => lms::run(args),
+        Command::Decode(args) => decode::run(args),
+    }
+}

@@ -1,0 +1,7 @@
+//! roadscan: the field side of a mobile road-survey system.
+//!
+//! Sensors (SICK LMS111/LMS400, GPS, IMU, odometer), their emulator, the recorder and the
+//! console live here; heavy office analyses live in the `roadscan-workbench` package.
+
+pub mod sensors;
+pub mod sim;

@@ -1,0 +1,3 @@
+//! Sensor protocols: one folder per sensor family, codecs without I/O, clients at the edge.
+
+pub mod lms;

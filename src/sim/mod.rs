@@ -1,0 +1,1 @@
+//! Sensor emulator: stands in for the vehicle's sensors over real sockets.

@@ -1,0 +1,1 @@
+//! roadscan-workbench: office analyses of roadscan runs.
