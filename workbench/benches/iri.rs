@@ -34,13 +34,17 @@ fn bench_iri(c: &mut Criterion) {
                 black_box(rs.len())
             })
         });
-        group.bench_with_input(BenchmarkId::new("simulate_and_100m_segments", label), &y, |b, y| {
-            b.iter(|| {
-                let run = iri::simulate(black_box(y), dx, &cfg).ok()?;
-                let seg = run.segments(100.0, 0.0, n as f64 * dx).ok()?;
-                Some(black_box(seg.len()))
-            })
-        });
+        group.bench_with_input(
+            BenchmarkId::new("simulate_and_100m_segments", label),
+            &y,
+            |b, y| {
+                b.iter(|| {
+                    let run = iri::simulate(black_box(y), dx, &cfg).ok()?;
+                    let seg = run.segments(100.0, 0.0, n as f64 * dx).ok()?;
+                    Some(black_box(seg.len()))
+                })
+            },
+        );
     }
     group.finish();
 }

@@ -16,7 +16,8 @@ fn temp(name: &str, text: &str) -> PathBuf {
 }
 
 fn shared_en(name: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../shared/data/iri/en13036-5/{name}"));
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("../../shared/data/iri/en13036-5/{name}"));
     assert!(p.exists(), "reference data missing: {}", p.display());
     p
 }
@@ -38,8 +39,17 @@ fn json_segments_match_official_en_values() {
         })
         .collect();
     let path = temp("medium_0.1.txt", &rows);
-    let out = wb().args(["iri"]).arg(&path).args(["--segment", "20", "--json"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = wb()
+        .args(["iri"])
+        .arg(&path)
+        .args(["--segment", "20", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let p = &v["profiles"][0];
     assert_eq!(p["samples"], 10000);
@@ -63,18 +73,43 @@ fn two_wheel_paths_give_mri_hri_and_the_appendix_e_report() {
     let mut csv = String::from("distance_m,left_mm,right_mm\n");
     for i in 0..4000 {
         let x = i as f64 * 0.05;
-        let _ = std::fmt::Write::write_fmt(&mut csv, format_args!("{x},{},{}\n", (x * 1.3).sin(), (x * 0.7).cos() * 2.0));
+        let _ = std::fmt::Write::write_fmt(
+            &mut csv,
+            format_args!("{x},{},{}\n", (x * 1.3).sin(), (x * 0.7).cos() * 2.0),
+        );
     }
     let path = temp("pair.csv", &csv);
-    let out = wb().arg("iri").arg(&path).args(["--units", "in-per-mi"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = wb()
+        .arg("iri")
+        .arg(&path)
+        .args(["--units", "in-per-mi"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
-    for needle in ["INPUT PROFILE DATA", "Number of samples          : 4000", "Sampling interval          : 0.050 m", "Input profile pre-smoothed : No", "IRI, left wheel track", "IRI, right wheel track", "IRI, average (MRI)", "in/mi", "Section length             =  199.95 metres"] {
+    for needle in [
+        "INPUT PROFILE DATA",
+        "Number of samples          : 4000",
+        "Sampling interval          : 0.050 m",
+        "Input profile pre-smoothed : No",
+        "IRI, left wheel track",
+        "IRI, right wheel track",
+        "IRI, average (MRI)",
+        "in/mi",
+        "Section length             =  199.95 metres",
+    ] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
     let out = wb().arg("iri").arg(&path).arg("--json").output().unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let (l, r) = (v["profiles"][0]["iri_m_per_km"].as_f64().unwrap(), v["profiles"][1]["iri_m_per_km"].as_f64().unwrap());
+    let (l, r) = (
+        v["profiles"][0]["iri_m_per_km"].as_f64().unwrap(),
+        v["profiles"][1]["iri_m_per_km"].as_f64().unwrap(),
+    );
     assert!((v["mri_m_per_km"].as_f64().unwrap() - (l + r) / 2.0).abs() < 1e-12);
     assert!(v["hri_m_per_km"].as_f64().unwrap() <= v["mri_m_per_km"].as_f64().unwrap());
     assert_eq!(v["profiles"][0]["segments"].as_array().unwrap().len(), 2);
@@ -89,5 +124,8 @@ fn run_input_and_bad_files_give_clear_errors() {
     let out = wb().arg("iri").arg(&path).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.csv:3: field elevation_mm: expected a number, got \"two\""), "{err}");
+    assert!(
+        err.contains("bad.csv:3: field elevation_mm: expected a number, got \"two\""),
+        "{err}"
+    );
 }

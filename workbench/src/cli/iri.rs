@@ -180,7 +180,11 @@ fn is_run_file(path: &Path) -> bool {
 fn analyse(args: &Args, prof: &Profile, format: profile::Format) -> anyhow::Result<Report> {
     let config = IriConfig {
         pre_smoothed: args.pre_smoothed,
-        lead_in: if args.astm_start { LeadIn::ElevenMetres } else { LeadIn::ElevenMetresPlusInterval },
+        lead_in: if args.astm_start {
+            LeadIn::ElevenMetres
+        } else {
+            LeadIn::ElevenMetresPlusInterval
+        },
         ..IriConfig::default()
     };
     let surface = match args.surface {
@@ -216,11 +220,21 @@ fn analyse(args: &Args, prof: &Profile, format: profile::Format) -> anyhow::Resu
         let segments = run.segments(args.segment, origin, prof.end_m())?;
         let localised = match args.continuous {
             Some(base) => {
-                let windows = iri::continuous(&run.rs_m_per_km, prof.interval_m, base, prof.interval_m, origin)?;
+                let windows = iri::continuous(
+                    &run.rs_m_per_km,
+                    prof.interval_m,
+                    base,
+                    prof.interval_m,
+                    origin,
+                )?;
                 Some(
                     iri::localised_roughness(&windows, threshold_m_per_km)
                         .iter()
-                        .map(|s| SpanReport { start_m: s.start_m, end_m: s.end_m, peak_m_per_km: s.peak_m_per_km })
+                        .map(|s| SpanReport {
+                            start_m: s.start_m,
+                            end_m: s.end_m,
+                            peak_m_per_km: s.peak_m_per_km,
+                        })
                         .collect(),
                 )
             }
@@ -246,7 +260,12 @@ fn analyse(args: &Args, prof: &Profile, format: profile::Format) -> anyhow::Resu
         mri_segments = ls
             .iter()
             .zip(rs)
-            .map(|(a, b)| seg_report(&Segment { iri_m_per_km: iri::mri(a.iri_m_per_km, b.iri_m_per_km), ..a.clone() }))
+            .map(|(a, b)| {
+                seg_report(&Segment {
+                    iri_m_per_km: iri::mri(a.iri_m_per_km, b.iri_m_per_km),
+                    ..a.clone()
+                })
+            })
             .collect();
     }
     Ok(Report {
@@ -284,14 +303,29 @@ fn render(args: &Args, r: &Report) -> String {
         Units::MPerKm => ("m/km", 1.0),
         Units::InPerMi => ("in/mi", iri::IN_PER_MI_PER_M_PER_KM),
     };
-    let name = Path::new(&r.file).file_name().map_or(r.file.clone(), |n| n.to_string_lossy().into_owned());
+    let name = Path::new(&r.file)
+        .file_name()
+        .map_or(r.file.clone(), |n| n.to_string_lossy().into_owned());
     let first = r.profiles.first();
     let mut out = String::new();
     let _ = writeln!(out, "INPUT PROFILE DATA");
     let _ = writeln!(out, "Input file name            : {name}");
-    let _ = writeln!(out, "Number of samples          : {}", first.map_or(0, |p| p.samples));
-    let _ = writeln!(out, "Sampling interval          : {:.3} m ({})", first.map_or(f64::NAN, |p| p.interval_m), r.spacing);
-    let _ = writeln!(out, "Input profile pre-smoothed : {}", if r.pre_smoothed { "Yes" } else { "No" });
+    let _ = writeln!(
+        out,
+        "Number of samples          : {}",
+        first.map_or(0, |p| p.samples)
+    );
+    let _ = writeln!(
+        out,
+        "Sampling interval          : {:.3} m ({})",
+        first.map_or(f64::NAN, |p| p.interval_m),
+        r.spacing
+    );
+    let _ = writeln!(
+        out,
+        "Input profile pre-smoothed : {}",
+        if r.pre_smoothed { "Yes" } else { "No" }
+    );
     let _ = writeln!(out);
     let _ = writeln!(out, "INTERNATIONAL ROUGHNESS INDEX (IRI)");
     let two = r.profiles.len() == 2;
@@ -301,16 +335,41 @@ fn render(args: &Args, r: &Report) -> String {
             (true, _) => "right wheel track".to_string(),
             _ => p.name.clone(),
         };
-        let _ = writeln!(out, "IRI, {label:<21} = {:>7.2} {unit}", p.iri_m_per_km * scale);
+        let _ = writeln!(
+            out,
+            "IRI, {label:<21} = {:>7.2} {unit}",
+            p.iri_m_per_km * scale
+        );
     }
     if let (Some(m), Some(h)) = (r.mri_m_per_km, r.hri_m_per_km) {
-        let _ = writeln!(out, "IRI, average (MRI)         = {:>7.2} {unit}", m * scale);
-        let _ = writeln!(out, "HRI (mean profile)         = {:>7.2} {unit}", h * scale);
+        let _ = writeln!(
+            out,
+            "IRI, average (MRI)         = {:>7.2} {unit}",
+            m * scale
+        );
+        let _ = writeln!(
+            out,
+            "HRI (mean profile)         = {:>7.2} {unit}",
+            h * scale
+        );
     }
-    let _ = writeln!(out, "Section length             = {:>7.2} metres", r.section_length_m);
+    let _ = writeln!(
+        out,
+        "Section length             = {:>7.2} metres",
+        r.section_length_m
+    );
     let _ = writeln!(out);
-    let _ = writeln!(out, "SEGMENTS ({} m; ride quality on the {} scale, thesis App. {})", r.segment_m, r.surface, if r.surface == "paved" { "A" } else { "B" });
-    let mut header = format!("{:>4} {:>10} {:>10} {:>7}", "#", "start_m", "end_m", "slopes");
+    let _ = writeln!(
+        out,
+        "SEGMENTS ({} m; ride quality on the {} scale, thesis App. {})",
+        r.segment_m,
+        r.surface,
+        if r.surface == "paved" { "A" } else { "B" }
+    );
+    let mut header = format!(
+        "{:>4} {:>10} {:>10} {:>7}",
+        "#", "start_m", "end_m", "slopes"
+    );
     for p in &r.profiles {
         let _ = write!(header, " {:>10}", truncate(&p.name, 10));
     }
@@ -321,7 +380,13 @@ fn render(args: &Args, r: &Report) -> String {
     let _ = writeln!(out, "{header}");
     if let Some(first) = first {
         for (j, s) in first.segments.iter().enumerate() {
-            let mut line = format!("{:>4} {:>10.2} {:>10.2} {:>7}", j + 1, s.start_m, s.end_m, s.slopes);
+            let mut line = format!(
+                "{:>4} {:>10.2} {:>10.2} {:>7}",
+                j + 1,
+                s.start_m,
+                s.end_m,
+                s.slopes
+            );
             for p in &r.profiles {
                 if let Some(ps) = p.segments.get(j) {
                     let _ = write!(line, " {:>10.2}", ps.iri_m_per_km * scale);
@@ -347,9 +412,20 @@ fn render(args: &Args, r: &Report) -> String {
     for p in &r.profiles {
         if let Some(spans) = &p.localised_roughness {
             let _ = writeln!(out);
-            let _ = writeln!(out, "LOCALISED ROUGHNESS, {} ({} spans above threshold)", p.name, spans.len());
+            let _ = writeln!(
+                out,
+                "LOCALISED ROUGHNESS, {} ({} spans above threshold)",
+                p.name,
+                spans.len()
+            );
             for s in spans {
-                let _ = writeln!(out, "  {:>10.2} – {:>10.2} m  peak {:>7.2} {unit}", s.start_m, s.end_m, s.peak_m_per_km * scale);
+                let _ = writeln!(
+                    out,
+                    "  {:>10.2} – {:>10.2} m  peak {:>7.2} {unit}",
+                    s.start_m,
+                    s.end_m,
+                    s.peak_m_per_km * scale
+                );
             }
         }
     }

@@ -5,6 +5,9 @@
 //! its 1-norm is ≤ 0.5, where the (6, 6) approximant's relative error bound is below 1e-16, and
 //! the result is squared s times. Written out for 4×4 so that no allocation or dependency is needed.
 
+// Index loops read like the matrix algebra they implement.
+#![allow(clippy::needless_range_loop)]
+
 /// A 4×4 matrix, row-major.
 pub type Mat4 = [[f64; 4]; 4];
 /// A 4-vector.
@@ -109,7 +112,8 @@ fn solve4_matrix(a: &Mat4, b: &Mat4) -> Option<Mat4> {
         .fold(0.0_f64, |m, v| m.max(v.abs()));
     for col in 0..4 {
         let pivot = (col..4).max_by(|&p, &q| a[p][col].abs().total_cmp(&a[q][col].abs()))?;
-        if !(a[pivot][col].abs() > scale * 1e-14) {
+        let pivot_abs = a[pivot][col].abs();
+        if pivot_abs.is_nan() || pivot_abs <= scale * 1e-14 {
             return None;
         }
         a.swap(col, pivot);
@@ -208,7 +212,12 @@ mod tests {
         let n = m.exp();
         for i in 0..4 {
             for j in 0..4 {
-                assert!(close(e[i][j], n[(i, j)], 1e-12), "{i},{j}: {} vs {}", e[i][j], n[(i, j)]);
+                assert!(
+                    close(e[i][j], n[(i, j)], 1e-12),
+                    "{i},{j}: {} vs {}",
+                    e[i][j],
+                    n[(i, j)]
+                );
             }
         }
     }
@@ -227,7 +236,12 @@ mod tests {
         for i in 0..4 {
             assert!(close(got[i], x[i], 1e-14));
         }
-        let singular = [[1.0, 2.0, 0.0, 0.0], [2.0, 4.0, 0.0, 0.0], [0.0; 4], [0.0; 4]];
+        let singular = [
+            [1.0, 2.0, 0.0, 0.0],
+            [2.0, 4.0, 0.0, 0.0],
+            [0.0; 4],
+            [0.0; 4],
+        ];
         assert!(solve4(&singular, &b).is_none());
     }
 }

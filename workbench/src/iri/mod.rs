@@ -135,7 +135,13 @@ impl IriRun {
         origin_m: f64,
         end_m: f64,
     ) -> Result<Vec<Segment>, IriError> {
-        segments::segments(&self.rs_m_per_km, self.interval_m, length_m, origin_m, end_m)
+        segments::segments(
+            &self.rs_m_per_km,
+            self.interval_m,
+            length_m,
+            origin_m,
+            end_m,
+        )
     }
 }
 
@@ -180,7 +186,9 @@ mod tests {
     fn hri_of_identical_paths_is_their_iri_and_not_above_mri() {
         let dx = 0.1;
         let l: Vec<f64> = (0..3000).map(|i| (i as f64 * dx * 1.3).sin()).collect();
-        let r: Vec<f64> = (0..3000).map(|i| (i as f64 * dx * 0.4).cos() * 2.0).collect();
+        let r: Vec<f64> = (0..3000)
+            .map(|i| (i as f64 * dx * 0.4).cos() * 2.0)
+            .collect();
         let cfg = IriConfig::default();
         let il = simulate(&l, dx, &cfg).unwrap().iri_m_per_km();
         let ir = simulate(&r, dx, &cfg).unwrap().iri_m_per_km();

@@ -110,6 +110,7 @@ pub struct Discrete {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
 
@@ -127,7 +128,12 @@ mod tests {
         for i in 0..4 {
             for j in 0..4 {
                 let rel = (d.st[i][j] - st_ref[i][j]).abs() / st_ref[i][j].abs();
-                assert!(rel < 2e-6, "ST[{i}][{j}] = {} vs {}", d.st[i][j], st_ref[i][j]);
+                assert!(
+                    rel < 2e-6,
+                    "ST[{i}][{j}] = {} vs {}",
+                    d.st[i][j],
+                    st_ref[i][j]
+                );
             }
         }
         let pr_ref = [0.005476206, 1.388777, 0.2275969, 35.79262];

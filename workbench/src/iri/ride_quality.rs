@@ -132,9 +132,18 @@ mod tests {
         }
         // Thesis §4.7: asphalt 2.19 m/km rides comfortably above 90 km/h; concrete 8.51 → 50-60.
         assert_eq!(classify(2.19, Surface::Paved).unwrap().anchor_m_per_km, 2.0);
-        assert_eq!(classify(8.51, Surface::Paved).unwrap().comfortable_speed, "50-60 km/h");
-        assert_eq!(classify(31.44, Surface::Unpaved).unwrap().anchor_m_per_km, 20.0);
-        assert_eq!(classify(14.23, Surface::Unpaved).unwrap().anchor_m_per_km, 16.0);
+        assert_eq!(
+            classify(8.51, Surface::Paved).unwrap().comfortable_speed,
+            "50-60 km/h"
+        );
+        assert_eq!(
+            classify(31.44, Surface::Unpaved).unwrap().anchor_m_per_km,
+            20.0
+        );
+        assert_eq!(
+            classify(14.23, Surface::Unpaved).unwrap().anchor_m_per_km,
+            16.0
+        );
         assert!(classify(-1.0, Surface::Paved).is_none());
         assert!(classify(f64::NAN, Surface::Paved).is_none());
     }

@@ -54,7 +54,9 @@ pub fn segments(
     let mut j = 0usize;
     while first < rs.len() {
         // First index of segment j+1: smallest i with i·dx ≥ (j+1)·L.
-        let next = (((j + 1) as f64 * per_segment) - BOUNDARY_SLACK).ceil().max(0.0) as usize;
+        let next = (((j + 1) as f64 * per_segment) - BOUNDARY_SLACK)
+            .ceil()
+            .max(0.0) as usize;
         let last = next.min(rs.len());
         if last > first {
             let values = &rs[first..last];
@@ -101,7 +103,9 @@ mod tests {
         let rs: Vec<f64> = (0..19995).map(|i| (i / 400) as f64).collect();
         let seg = segments(&rs, 0.05, 20.0, 0.0, 1000.0).unwrap();
         assert_eq!(seg.len(), 50);
-        assert!(seg[..49].iter().all(|s| s.slopes == 400 && s.rs_std_m_per_km == 0.0));
+        assert!(seg[..49]
+            .iter()
+            .all(|s| s.slopes == 400 && s.rs_std_m_per_km == 0.0));
         assert_eq!(seg[49].slopes, 395);
         for (j, s) in seg.iter().enumerate() {
             assert_eq!(s.iri_m_per_km, j as f64);

@@ -140,7 +140,10 @@ mod tests {
         let cfg = IriConfig::default();
         assert!(matches!(
             simulate(&[1.0, 2.0], 0.05, &cfg),
-            Err(IriError::TooShort { samples: 2, needed: 6 })
+            Err(IriError::TooShort {
+                samples: 2,
+                needed: 6
+            })
         ));
         let mut y = vec![0.0; 100];
         y[42] = f64::NAN;

@@ -17,7 +17,7 @@ const ROUNDING_SLACK: f64 = 1e-9;
 /// profile the device has already smoothed (ASTM E1926 §8.2.2: base 0).
 #[must_use]
 pub fn base_samples(dx_m: f64, pre_smoothed: bool) -> usize {
-    if pre_smoothed || !(dx_m > 0.0) {
+    if pre_smoothed || dx_m.is_nan() || dx_m <= 0.0 {
         return 1;
     }
     let k = (MOVING_AVERAGE_BASE_M / dx_m + 0.5 + ROUNDING_SLACK).floor();
@@ -48,7 +48,11 @@ mod tests {
     fn base_rounds_half_up_including_the_point_one_trap() {
         assert_eq!(base_samples(0.025, false), 10);
         assert_eq!(base_samples(0.05, false), 5);
-        assert_eq!(base_samples(0.1, false), 3, "0.25/0.1 = 2.4999999999999996 must give 3");
+        assert_eq!(
+            base_samples(0.1, false),
+            3,
+            "0.25/0.1 = 2.4999999999999996 must give 3"
+        );
         assert_eq!(base_samples(0.125, false), 2);
         assert_eq!(base_samples(0.25, false), 1);
         assert_eq!(base_samples(0.3048, false), 1);

@@ -21,7 +21,9 @@ pub(crate) fn parse(text: &str, file: &Path) -> Result<Raw, ProfileError> {
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
     let Some((header_line, header)) = lines.next() else {
-        return Err(ProfileError::Empty { file: file.to_path_buf() });
+        return Err(ProfileError::Empty {
+            file: file.to_path_buf(),
+        });
     };
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
     let mut distance: Option<(usize, LengthUnit)> = None;
@@ -41,8 +43,14 @@ pub(crate) fn parse(text: &str, file: &Path) -> Result<Raw, ProfileError> {
         if matches!(lower.as_str(), "distance" | "station" | "x" | "chainage") {
             distance = Some((c, unit));
         } else {
-            let name = lower.strip_suffix("_elevation").or_else(|| lower.strip_suffix("_height")).unwrap_or(&lower);
-            raw.tracks.push(Track { name: name.to_string(), elevation_mm: Vec::new() });
+            let name = lower
+                .strip_suffix("_elevation")
+                .or_else(|| lower.strip_suffix("_height"))
+                .unwrap_or(&lower);
+            raw.tracks.push(Track {
+                name: name.to_string(),
+                elevation_mm: Vec::new(),
+            });
             heights.push((c, unit));
         }
     }
@@ -70,7 +78,9 @@ pub(crate) fn parse(text: &str, file: &Path) -> Result<Raw, ProfileError> {
             x.push(number(fields[c], file, lineno, columns[c])? * unit.m());
         }
         for (track, &(c, unit)) in raw.tracks.iter_mut().zip(&heights) {
-            track.elevation_mm.push(number(fields[c], file, lineno, columns[c])? * unit.mm());
+            track
+                .elevation_mm
+                .push(number(fields[c], file, lineno, columns[c])? * unit.mm());
         }
         raw.line_of.push(lineno);
     }
@@ -106,15 +116,37 @@ mod tests {
 
     #[test]
     fn header_units_convert_and_errors_name_the_field() {
-        let raw = parse("distance_ft,left_in,right_mm\n0,1,2\n1,2,3\n", Path::new("a.csv")).unwrap();
+        let raw = parse(
+            "distance_ft,left_in,right_mm\n0,1,2\n1,2,3\n",
+            Path::new("a.csv"),
+        )
+        .unwrap();
         assert_eq!(raw.distance_m, Some(vec![0.0, 0.3048]));
         assert_eq!(raw.tracks[0].name, "left");
         assert_eq!(raw.tracks[0].elevation_mm, vec![25.4, 50.8]);
-        let err = parse("distance_m,elevation_mm\n0,1\n0.1,oops\n", Path::new("a.csv")).unwrap_err();
-        assert_eq!(err.to_string(), "a.csv:3: field elevation_mm: expected a number, got \"oops\"");
+        let err = parse(
+            "distance_m,elevation_mm\n0,1\n0.1,oops\n",
+            Path::new("a.csv"),
+        )
+        .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "a.csv:3: field elevation_mm: expected a number, got \"oops\""
+        );
         let err = parse("distance,elevation\n", Path::new("a.csv")).unwrap_err();
-        assert!(matches!(err, ProfileError::BadHeader { line: 1, .. }), "{err}");
+        assert!(
+            matches!(err, ProfileError::BadHeader { line: 1, .. }),
+            "{err}"
+        );
         let err = parse("distance_m,elevation_mm\n0\n", Path::new("a.csv")).unwrap_err();
-        assert!(matches!(err, ProfileError::FieldCount { line: 2, expected: 2, got: 1, .. }));
+        assert!(matches!(
+            err,
+            ProfileError::FieldCount {
+                line: 2,
+                expected: 2,
+                got: 1,
+                ..
+            }
+        ));
     }
 }

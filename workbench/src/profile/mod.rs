@@ -284,7 +284,9 @@ pub fn parse(
     let raw = match format {
         Format::Csv => csv::parse(text, file)?,
         Format::Erd => erd::parse(text, file)?,
-        Format::Columns => columns::parse(text, file, options.column_unit.unwrap_or(LengthUnit::Mm))?,
+        Format::Columns => {
+            columns::parse(text, file, options.column_unit.unwrap_or(LengthUnit::Mm))?
+        }
     };
     settle(raw, file, options)
 }
@@ -298,14 +300,23 @@ fn settle(raw: Raw, file: &Path, options: &ReadOptions) -> Result<Profile, Profi
     }
     if let Some(dx) = options.interval_m {
         if !(dx.is_finite() && dx > 0.0) {
-            return Err(ProfileError::BadInterval { file: file_buf(), got_m: dx });
+            return Err(ProfileError::BadInterval {
+                file: file_buf(),
+                got_m: dx,
+            });
         }
     }
     let line = |i: usize| raw.line_of.get(i).copied().unwrap_or(0);
     let Some(x) = raw.distance_m else {
-        let dx = options.interval_m.or(raw.interval_m).ok_or(ProfileError::NoInterval { file: file_buf() })?;
+        let dx = options
+            .interval_m
+            .or(raw.interval_m)
+            .ok_or(ProfileError::NoInterval { file: file_buf() })?;
         if !(dx.is_finite() && dx > 0.0) {
-            return Err(ProfileError::BadInterval { file: file_buf(), got_m: dx });
+            return Err(ProfileError::BadInterval {
+                file: file_buf(),
+                got_m: dx,
+            });
         }
         return Ok(Profile {
             start_m: raw.start_m.unwrap_or(0.0),
@@ -316,13 +327,21 @@ fn settle(raw: Raw, file: &Path, options: &ReadOptions) -> Result<Profile, Profi
     };
     let start_m = x.first().copied().unwrap_or(0.0);
     let to_error = |issue: SpacingIssue| match issue {
-        SpacingIssue::NotIncreasing { index, previous_m, got_m } => ProfileError::NotIncreasing {
+        SpacingIssue::NotIncreasing {
+            index,
+            previous_m,
+            got_m,
+        } => ProfileError::NotIncreasing {
             file: file_buf(),
             line: line(index),
             previous_m,
             got_m,
         },
-        SpacingIssue::NonUniform { index, expected_m, got_m } => ProfileError::NonUniform {
+        SpacingIssue::NonUniform {
+            index,
+            expected_m,
+            got_m,
+        } => ProfileError::NonUniform {
             file: file_buf(),
             line: line(index),
             expected_m,
@@ -332,12 +351,23 @@ fn settle(raw: Raw, file: &Path, options: &ReadOptions) -> Result<Profile, Profi
     match spacing::uniform_interval(&x) {
         Ok(dx) => {
             let interval_m = if n < 2 {
-                options.interval_m.ok_or(ProfileError::NoInterval { file: file_buf() })?
+                options
+                    .interval_m
+                    .ok_or(ProfileError::NoInterval { file: file_buf() })?
             } else {
                 options.interval_m.unwrap_or(dx)
             };
-            let spacing = if options.interval_m.is_some() { Spacing::Declared } else { Spacing::Uniform };
-            Ok(Profile { start_m, interval_m, tracks: raw.tracks, spacing })
+            let spacing = if options.interval_m.is_some() {
+                Spacing::Declared
+            } else {
+                Spacing::Uniform
+            };
+            Ok(Profile {
+                start_m,
+                interval_m,
+                tracks: raw.tracks,
+                spacing,
+            })
         }
         Err(issue @ SpacingIssue::NotIncreasing { .. }) => Err(to_error(issue)),
         Err(issue) if options.resample => {
@@ -347,19 +377,37 @@ fn settle(raw: Raw, file: &Path, options: &ReadOptions) -> Result<Profile, Profi
             let tracks = raw
                 .tracks
                 .into_iter()
-                .map(|t| Track { elevation_mm: resample_linear(&x, &t.elevation_mm, dx), name: t.name })
+                .map(|t| Track {
+                    elevation_mm: resample_linear(&x, &t.elevation_mm, dx),
+                    name: t.name,
+                })
                 .collect();
-            Ok(Profile { start_m, interval_m: dx, tracks, spacing: Spacing::Resampled })
+            Ok(Profile {
+                start_m,
+                interval_m: dx,
+                tracks,
+                spacing: Spacing::Resampled,
+            })
         }
         Err(issue) => match options.interval_m {
-            Some(dx) => Ok(Profile { start_m, interval_m: dx, tracks: raw.tracks, spacing: Spacing::DeclaredOverIrregular }),
+            Some(dx) => Ok(Profile {
+                start_m,
+                interval_m: dx,
+                tracks: raw.tracks,
+                spacing: Spacing::DeclaredOverIrregular,
+            }),
             None => Err(to_error(issue)),
         },
     }
 }
 
 /// Parses one numeric field, naming it in the error.
-pub(crate) fn number(text: &str, file: &Path, line: usize, field: &str) -> Result<f64, ProfileError> {
+pub(crate) fn number(
+    text: &str,
+    file: &Path,
+    line: usize,
+    field: &str,
+) -> Result<f64, ProfileError> {
     let t = text.trim();
     match t.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
@@ -381,7 +429,10 @@ mod tests {
         assert_eq!(detect(Path::new("a.CSV"), ""), Format::Csv);
         assert_eq!(detect(Path::new("a.erd"), ""), Format::Erd);
         assert_eq!(detect(Path::new("a.txt"), "ERDFILEV2.00\n"), Format::Erd);
-        assert_eq!(detect(Path::new("a.txt"), "distance_m,elevation_mm\n"), Format::Csv);
+        assert_eq!(
+            detect(Path::new("a.txt"), "distance_m,elevation_mm\n"),
+            Format::Csv
+        );
         assert_eq!(detect(Path::new("a.txt"), "0.050\t-0.9\n"), Format::Columns);
     }
 
@@ -390,12 +441,24 @@ mod tests {
         let text = "0.0 1\n0.1 2\n0.25 3\n0.3 4\n";
         let f = Path::new("p.txt");
         let err = parse(text, Format::Columns, f, &ReadOptions::default()).unwrap_err();
-        assert!(matches!(err, ProfileError::NonUniform { line: 3, .. }), "{err}");
+        assert!(
+            matches!(err, ProfileError::NonUniform { line: 3, .. }),
+            "{err}"
+        );
         assert!(err.to_string().starts_with("p.txt:3:"));
-        let declared = ReadOptions { interval_m: Some(0.1), ..ReadOptions::default() };
+        let declared = ReadOptions {
+            interval_m: Some(0.1),
+            ..ReadOptions::default()
+        };
         let p = parse(text, Format::Columns, f, &declared).unwrap();
-        assert_eq!((p.interval_m, p.spacing), (0.1, Spacing::DeclaredOverIrregular));
-        let resample = ReadOptions { resample: true, ..ReadOptions::default() };
+        assert_eq!(
+            (p.interval_m, p.spacing),
+            (0.1, Spacing::DeclaredOverIrregular)
+        );
+        let resample = ReadOptions {
+            resample: true,
+            ..ReadOptions::default()
+        };
         let p = parse(text, Format::Columns, f, &resample).unwrap();
         assert_eq!(p.spacing, Spacing::Resampled);
         assert_eq!(p.samples(), 4);
@@ -408,9 +471,19 @@ mod tests {
 
     #[test]
     fn origin_is_zero_when_the_zero_point_is_left_out() {
-        let p = Profile { start_m: 0.05, interval_m: 0.05, tracks: vec![], spacing: Spacing::Uniform };
+        let p = Profile {
+            start_m: 0.05,
+            interval_m: 0.05,
+            tracks: vec![],
+            spacing: Spacing::Uniform,
+        };
         assert_eq!(p.segment_origin_m(), 0.0);
-        let p = Profile { start_m: 478.0, interval_m: 0.25, tracks: vec![], spacing: Spacing::Uniform };
+        let p = Profile {
+            start_m: 478.0,
+            interval_m: 0.25,
+            tracks: vec![],
+            spacing: Spacing::Uniform,
+        };
         assert_eq!(p.segment_origin_m(), 478.0);
     }
 }

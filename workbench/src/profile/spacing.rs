@@ -63,7 +63,7 @@ pub fn mean_interval(x_m: &[f64]) -> Result<f64, SpacingIssue> {
 
 fn check_increasing(x_m: &[f64]) -> Result<(), SpacingIssue> {
     for (i, w) in x_m.windows(2).enumerate() {
-        if !(w[1] > w[0]) {
+        if w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater) {
             return Err(SpacingIssue::NotIncreasing {
                 index: i + 1,
                 previous_m: w[0],
@@ -82,7 +82,7 @@ pub fn resample_linear(x_m: &[f64], y: &[f64], dx_m: f64) -> Vec<f64> {
     let (Some(&x0), Some(&xn)) = (x_m.first(), x_m.last()) else {
         return Vec::new();
     };
-    if !(dx_m > 0.0) || x_m.len() != y.len() {
+    if dx_m.is_nan() || dx_m <= 0.0 || x_m.len() != y.len() {
         return Vec::new();
     }
     let count = ((xn - x0) / dx_m + 1e-9).floor() as usize + 1;
@@ -112,7 +112,9 @@ mod tests {
         let mut y = x.clone();
         y.remove(100);
         match uniform_interval(&y) {
-            Err(SpacingIssue::NonUniform { index: 100, got_m, .. }) => {
+            Err(SpacingIssue::NonUniform {
+                index: 100, got_m, ..
+            }) => {
                 assert!((got_m - 0.1).abs() < 1e-9)
             }
             other => panic!("{other:?}"),
