@@ -102,7 +102,7 @@ fn en13036_5_twenty_metre_segments_at_all_three_intervals() {
                 );
                 let err = (s.iri_m_per_km - value).abs();
                 assert!(
-                    err < 1e-4,
+                    err < 1e-6, // published to 6 decimals; the brief asks 1e-4
                     "{p} dx {edx} segment {number}: {} vs {value}",
                     s.iri_m_per_km
                 );
@@ -235,6 +235,7 @@ fn sine_windows_match_the_closed_form() {
 fn gain_curve_for_sines() {
     let text = read_text(&shared_iri().join("synthetic/iri_gain_curve.csv"));
     let dx = 0.01;
+    let mut worst = 0.0_f64;
     for (row, line) in text
         .lines()
         .skip(1)
@@ -269,12 +270,14 @@ fn gain_curve_for_sines() {
             let w = &run.rs_m_per_km[i0..i1];
             let got = w.iter().sum::<f64>() / w.len() as f64;
             // Discretisation at 0.01 m against the continuous limit: within 0.5 % down to 0.5 m.
+            worst = worst.max((got - expected).abs() / expected);
             assert!(
-                (got - expected).abs() < 5e-3 * expected + 1e-4,
+                (got - expected).abs() < 3e-3 * expected + 1e-5,
                 "L {l} smoothed {pre_smoothed}: {got} vs {expected}"
             );
         }
     }
+    eprintln!("gain curve worst relative error {worst:.2e}");
 }
 
 #[test]
