@@ -126,7 +126,7 @@ pub(crate) fn parse(text: &str, file: &Path) -> Result<Raw, ProfileError> {
             _ => {}
         }
     }
-    let Some(end_line) = data_from else {
+    if data_from.is_none() {
         return Err(bad(
             text.lines().count(),
             "END",
@@ -173,7 +173,6 @@ pub(crate) fn parse(text: &str, file: &Path) -> Result<Raw, ProfileError> {
             got: values.len(),
         });
     }
-    let _ = end_line;
     let mut raw = Raw {
         interval_m: Some(dx_raw * x_unit.m()),
         start_m: start.map(|s| s * x_unit.m()),

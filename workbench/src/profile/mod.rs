@@ -370,8 +370,7 @@ fn settle(raw: Raw, file: &Path, options: &ReadOptions) -> Result<Profile, Profi
             })
         }
         Err(issue @ SpacingIssue::NotIncreasing { .. }) => Err(to_error(issue)),
-        Err(issue) if options.resample => {
-            let _ = issue;
+        Err(_) if options.resample => {
             let mean = spacing::mean_interval(&x).map_err(to_error)?;
             let dx = options.interval_m.unwrap_or(mean);
             let tracks = raw
