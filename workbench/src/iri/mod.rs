@@ -117,6 +117,14 @@ pub enum IriError {
         /// The length given, m.
         length_m: f64,
     },
+    /// A segment shorter than one sample interval would hold no slope.
+    #[error("segment length {length_m} m is shorter than the sampling interval {interval_m} m")]
+    SegmentShorterThanInterval {
+        /// The length given, m.
+        length_m: f64,
+        /// Sampling interval, m.
+        interval_m: f64,
+    },
     /// Left and right wheel paths have different lengths.
     #[error("wheel paths differ in length: left {left} samples, right {right}")]
     UnequalPaths {

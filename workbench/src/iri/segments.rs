@@ -48,6 +48,12 @@ pub fn segments(
     if !(dx_m.is_finite() && dx_m > 0.0) {
         return Err(IriError::BadInterval { interval_m: dx_m });
     }
+    if length_m < dx_m {
+        return Err(IriError::SegmentShorterThanInterval {
+            length_m,
+            interval_m: dx_m,
+        });
+    }
     let per_segment = length_m / dx_m;
     let mut out = Vec::new();
     let mut first = 0usize;
@@ -122,6 +128,10 @@ mod tests {
         assert_eq!(seg[1].slopes, 356);
         assert_eq!(seg[1].end_m, 350.0);
         assert!(segments(&rs, 0.25, 0.0, 0.0, 1.0).is_err());
+        assert!(matches!(
+            segments(&rs, 0.25, 1e-300, 0.0, 1.0),
+            Err(IriError::SegmentShorterThanInterval { .. })
+        ));
     }
 
     #[test]

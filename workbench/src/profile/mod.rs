@@ -77,6 +77,9 @@ impl Profile {
     }
 }
 
+/// Largest ratio of mean measured spacing to resampled interval accepted by `--resample`.
+pub const MAX_UPSAMPLING: f64 = 16.0;
+
 /// Profile file formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
@@ -373,6 +376,13 @@ fn settle(raw: Raw, file: &Path, options: &ReadOptions) -> Result<Profile, Profi
         Err(_) if options.resample => {
             let mean = spacing::mean_interval(&x).map_err(to_error)?;
             let dx = options.interval_m.unwrap_or(mean);
+            // Resampling far below the measured spacing invents data (and memory): refuse it.
+            if dx < mean / MAX_UPSAMPLING {
+                return Err(ProfileError::BadInterval {
+                    file: file_buf(),
+                    got_m: dx,
+                });
+            }
             let tracks = raw
                 .tracks
                 .into_iter()
