@@ -3,5 +3,7 @@
 //! Sensors (SICK LMS111/LMS400, GPS, IMU, odometer), their emulator, the recorder and the
 //! console live here; heavy office analyses live in the `roadscan-workbench` package.
 
+pub mod iri;
+pub mod profile;
 pub mod sensors;
 pub mod sim;

@@ -1,5 +1,6 @@
 //! roadscan-workbench: office analyses of roadscan runs.
-//! `roadscan-workbench iri` (being built).
+//!
+//! The IRI computation and the profile formats live in the `roadscan` library, because the
+//! emulator needs them for its ground truth; they are re-exported here for the office verbs.
 
-pub mod iri;
-pub mod profile;
+pub use roadscan::{iri, profile};

@@ -8,7 +8,7 @@
 //! profile, RS assigned to the trailing sample.
 //!
 //! ```
-//! use roadscan_workbench::iri::{simulate, IriConfig};
+//! use roadscan::iri::{simulate, IriConfig};
 //! let dx = 0.05;
 //! let heights_mm: Vec<f64> = (0..4000).map(|i| (i as f64 * dx / 5.0 * std::f64::consts::TAU).sin()).collect();
 //! let run = simulate(&heights_mm, dx, &IriConfig::default()).unwrap();
