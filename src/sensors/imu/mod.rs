@@ -1,0 +1,1 @@
+//! IMU protocols: Xsens Xbus / MTData2.

@@ -1,0 +1,1 @@
+//! Odometer protocols: u-blox UBX (ESF-MEAS wheel ticks) and the plain counter line.
