@@ -1,1 +1,3 @@
-//! Odometer protocols: u-blox UBX (ESF-MEAS wheel ticks) and the plain counter line.
+//! Odometer protocols: u-blox UBX (ESF-MEAS wheel ticks) and the plain counter line `$PRSODO`.
+
+pub mod counter_line;
