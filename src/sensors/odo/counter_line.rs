@@ -60,7 +60,9 @@ pub enum CounterLineError {
 /// `Some` when `sentence` is a `$PRSODO` line.
 pub fn from_sentence(sentence: &Sentence) -> Option<Result<CounterLine, CounterLineError>> {
     match &sentence.data {
-        SentenceData::Other { fields } if sentence.talker == "P" && sentence.kind == SENTENCE_KIND => {
+        SentenceData::Other { fields }
+            if sentence.talker == "P" && sentence.kind == SENTENCE_KIND =>
+        {
             Some(parse_fields(fields))
         }
         _ => None,
@@ -104,7 +106,10 @@ pub fn encode(line: &CounterLine) -> String {
         Some(Direction::Backward) => "B",
         None => "",
     };
-    let body = format!("P{SENTENCE_KIND},{},{},{direction}", line.time_ms, line.ticks);
+    let body = format!(
+        "P{SENTENCE_KIND},{},{},{direction}",
+        line.time_ms, line.ticks
+    );
     format!("${body}*{:02X}\r\n", checksum(body.as_bytes()))
 }
 
@@ -128,7 +133,10 @@ mod tests {
         let text = encode(&line);
         // Checksum worked by hand: XOR of "PRSODO,123456,4294967290,B".
         let body = b"PRSODO,123456,4294967290,B";
-        assert_eq!(text, format!("$PRSODO,123456,4294967290,B*{:02X}\r\n", checksum(body)));
+        assert_eq!(
+            text,
+            format!("$PRSODO,123456,4294967290,B*{:02X}\r\n", checksum(body))
+        );
         let frame = framing::check(text.trim_end().as_bytes()).unwrap();
         let sentence = nmea::parse(&frame).unwrap();
         assert_eq!(from_sentence(&sentence), Some(Ok(line)));
@@ -137,10 +145,22 @@ mod tests {
     #[test]
     fn bad_fields_and_wrap() {
         let f = |a: &[&str]| parse_fields(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-        assert!(matches!(f(&["1", "2"]), Err(CounterLineError::FieldCount { got: 2 })));
-        assert!(matches!(f(&["x", "2", "F"]), Err(CounterLineError::BadField { index: 0, .. })));
-        assert!(matches!(f(&["1", "-2", "F"]), Err(CounterLineError::BadField { index: 1, .. })));
-        assert!(matches!(f(&["1", "2", "Q"]), Err(CounterLineError::BadField { index: 2, .. })));
+        assert!(matches!(
+            f(&["1", "2"]),
+            Err(CounterLineError::FieldCount { got: 2 })
+        ));
+        assert!(matches!(
+            f(&["x", "2", "F"]),
+            Err(CounterLineError::BadField { index: 0, .. })
+        ));
+        assert!(matches!(
+            f(&["1", "-2", "F"]),
+            Err(CounterLineError::BadField { index: 1, .. })
+        ));
+        assert!(matches!(
+            f(&["1", "2", "Q"]),
+            Err(CounterLineError::BadField { index: 2, .. })
+        ));
         assert_eq!(f(&["1", "2", ""]).unwrap().direction, None);
         assert_eq!(ticks_between(u32::MAX - 1, 3), 5);
     }

@@ -252,7 +252,10 @@ mod tests {
     #[test]
     fn time_keeps_the_fraction_exactly() {
         let t = Fields::new("T", "132820.60").time(0).unwrap().unwrap();
-        assert_eq!((t.hour, t.minute, t.second, t.nanosecond), (13, 28, 20, 600_000_000));
+        assert_eq!(
+            (t.hour, t.minute, t.second, t.nanosecond),
+            (13, 28, 20, 600_000_000)
+        );
         assert_eq!(t.iso(), "13:28:20.600");
         assert!(Fields::new("T", "2460.0").time(0).is_err());
         assert!(Fields::new("T", "256000").time(0).is_err());

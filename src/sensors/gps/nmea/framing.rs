@@ -31,11 +31,7 @@ pub const MAX_SENTENCE_BYTES: usize = 1024;
 pub enum FramingError {
     /// The XOR of the body does not match the two hex digits after `*`.
     #[error("checksum mismatch in {text:?}: expected {expected:02X}, got {got:02X}")]
-    ChecksumMismatch {
-        expected: u8,
-        got: u8,
-        text: String,
-    },
+    ChecksumMismatch { expected: u8, got: u8, text: String },
     /// The sentence ended (CR/LF) without `*hh`.
     #[error("no `*hh` checksum in {text:?}")]
     MissingChecksum { text: String },
@@ -62,7 +58,12 @@ pub struct NmeaFrame {
 impl NmeaFrame {
     /// The sentence as sent, without CR LF: `$body*hh`.
     pub fn text(&self) -> String {
-        format!("{}{}*{:02X}", self.start as char, self.body, checksum(self.body.as_bytes()))
+        format!(
+            "{}{}*{:02X}",
+            self.start as char,
+            self.body,
+            checksum(self.body.as_bytes())
+        )
     }
 }
 
@@ -352,7 +353,10 @@ mod tests {
         f.push(b"$GPGG");
         f.push(GGA);
         let out = drain(&mut f);
-        assert!(matches!(out[0], Err(FramingError::Truncated { got_bytes: 5, .. })));
+        assert!(matches!(
+            out[0],
+            Err(FramingError::Truncated { got_bytes: 5, .. })
+        ));
         assert!(out[1].is_ok());
         let mut long = vec![b'$'];
         long.extend(std::iter::repeat_n(b'A', MAX_SENTENCE_BYTES + 10));
@@ -366,9 +370,18 @@ mod tests {
 
     #[test]
     fn missing_and_bad_digits() {
-        assert!(matches!(check(b"$GPGGA,1"), Err(FramingError::MissingChecksum { .. })));
-        assert!(matches!(check(b"$GPGGA,1*G1"), Err(FramingError::BadChecksumDigits { .. })));
-        assert!(matches!(check(b""), Err(FramingError::MissingChecksum { .. })));
+        assert!(matches!(
+            check(b"$GPGGA,1"),
+            Err(FramingError::MissingChecksum { .. })
+        ));
+        assert!(matches!(
+            check(b"$GPGGA,1*G1"),
+            Err(FramingError::BadChecksumDigits { .. })
+        ));
+        assert!(matches!(
+            check(b""),
+            Err(FramingError::MissingChecksum { .. })
+        ));
         assert!(check(b"$GPGGA,1*").is_err());
     }
 }

@@ -70,6 +70,13 @@ mod tests {
     #[test]
     fn malformed_field_names_itself() {
         let e = parse("123519,4807.038,N,01131.000,E,1,08,0.9,5x5.4,M,46.9,M,,").unwrap_err();
-        assert!(matches!(e, SentenceError::BadField { field: "altitude", index: 8, .. }));
+        assert!(matches!(
+            e,
+            SentenceError::BadField {
+                field: "altitude",
+                index: 8,
+                ..
+            }
+        ));
     }
 }

@@ -55,7 +55,9 @@ pub enum SentenceData {
     Vtg(vtg::Vtg),
     Zda(zda::Zda),
     /// Any other sentence, fields kept as text.
-    Other { fields: Vec<String> },
+    Other {
+        fields: Vec<String>,
+    },
 }
 
 /// Split the address field into talker and type [reference §1: 2-char talker, 3-char type;

@@ -71,7 +71,11 @@ fn parse_ddmmyy(s: &str) -> Result<UtcDate, SentenceError> {
         return Err(bad());
     };
     let yy = u16::from(yy);
-    let year = if yy >= RMC_CENTURY_PIVOT_YY { 1900 + yy } else { 2000 + yy };
+    let year = if yy >= RMC_CENTURY_PIVOT_YY {
+        1900 + yy
+    } else {
+        2000 + yy
+    };
     date("RMC", "date", year, month, day)
 }
 
@@ -86,7 +90,14 @@ mod tests {
         assert_eq!(r.status, Some('A'));
         assert_eq!(r.speed_kn, Some(22.4));
         assert_eq!(r.course_deg, Some(84.4));
-        assert_eq!(r.date, Some(UtcDate { year: 1994, month: 3, day: 23 }));
+        assert_eq!(
+            r.date,
+            Some(UtcDate {
+                year: 1994,
+                month: 3,
+                day: 23
+            })
+        );
         assert_eq!(r.magvar_deg, Some(-3.1));
         assert_eq!(r.mode, None);
     }

@@ -51,7 +51,14 @@ mod tests {
     #[test]
     fn nmea_revealed_example() {
         let z = parse("160012.71,11,03,2004,-1,00").unwrap();
-        assert_eq!(z.date, Some(UtcDate { year: 2004, month: 3, day: 11 }));
+        assert_eq!(
+            z.date,
+            Some(UtcDate {
+                year: 2004,
+                month: 3,
+                day: 11
+            })
+        );
         assert_eq!(z.zone_hours, Some(-1));
         assert_eq!(z.utc_time.unwrap().nanosecond, 710_000_000);
         assert!(parse("160012.71,11,13,2004,,").is_err());
