@@ -15,7 +15,7 @@ pub struct UtcTimeOfDay {
 impl UtcTimeOfDay {
     /// `hh:mm:ss.fff` (milliseconds, or nanoseconds when the receiver sent finer digits).
     pub fn iso(&self) -> String {
-        if self.nanosecond % 1_000_000 == 0 {
+        if self.nanosecond.is_multiple_of(1_000_000) {
             format!(
                 "{:02}:{:02}:{:02}.{:03}",
                 self.hour,
