@@ -1,1 +1,4 @@
-//! IMU protocols: Xsens Xbus / MTData2.
+//! IMU protocols: Xsens Xbus framing ([`xbus`]) and the MTData2 payload ([`mtdata2`]).
+
+pub mod mtdata2;
+pub mod xbus;
