@@ -113,6 +113,11 @@ impl XbusFramer {
         Self::default()
     }
 
+    /// Bytes held and not yet handed out (bounded by one frame plus the last pushed chunk).
+    pub fn buffered(&self) -> usize {
+        self.buf.len().saturating_sub(self.start)
+    }
+
     pub fn stats(&self) -> XbusStats {
         self.stats
     }

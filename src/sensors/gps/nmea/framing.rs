@@ -152,6 +152,12 @@ impl NmeaFramer {
         }
     }
 
+    /// Bytes held: queued input not yet read plus the open sentence (bounded by
+    /// [`MAX_SENTENCE_BYTES`] plus the last pushed chunk).
+    pub fn buffered(&self) -> usize {
+        self.input.len().saturating_sub(self.cursor) + self.sentence.len()
+    }
+
     pub fn stats(&self) -> FramingStats {
         self.stats
     }

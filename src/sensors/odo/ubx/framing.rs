@@ -106,6 +106,11 @@ impl UbxFramer {
         Self::default()
     }
 
+    /// Bytes held and not yet handed out (bounded by one frame plus the last pushed chunk).
+    pub fn buffered(&self) -> usize {
+        self.buf.len().saturating_sub(self.start)
+    }
+
     pub fn stats(&self) -> UbxStats {
         self.stats
     }
