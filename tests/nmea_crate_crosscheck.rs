@@ -50,7 +50,11 @@ fn same_position_time_and_date_as_the_nmea_crate() {
             continue;
         }
         let text = String::from_utf8(std::fs::read(&path).unwrap()).unwrap();
-        for line in text.lines().map(|l| l.trim_end_matches('\r')).filter(|l| l.starts_with('$')) {
+        for line in text
+            .lines()
+            .map(|l| l.trim_end_matches('\r'))
+            .filter(|l| l.starts_with('$'))
+        {
             let ours = nmea::parse(&framing::check(line.as_bytes()).unwrap()).unwrap();
             let theirs = match ::nmea::parse_str(line) {
                 Ok(t) => t,
@@ -72,7 +76,8 @@ fn same_position_time_and_date_as_the_nmea_crate() {
                     same_angle(a.lat_deg, b.lat)
                         && same_angle(a.lon_deg, b.lon)
                         && same_time(a.utc_time, b.fix_time)
-                        && a.date.map(|d| format!("{:04}-{:02}-{:02}", d.year, d.month, d.day))
+                        && a.date
+                            .map(|d| format!("{:04}-{:02}-{:02}", d.year, d.month, d.day))
                             == b.fix_date.map(|d| d.to_string())
                         && same_f32(a.speed_kn, b.speed_over_ground),
                 ),
@@ -97,19 +102,31 @@ fn same_position_time_and_date_as_the_nmea_crate() {
                 ),
                 (SentenceData::Vtg(a), ::nmea::ParseResult::VTG(b)) => (
                     "VTG",
-                    same_f32(a.course_true_deg, b.true_course) && same_f32(a.speed_kn, b.speed_over_ground),
+                    same_f32(a.course_true_deg, b.true_course)
+                        && same_f32(a.speed_kn, b.speed_over_ground),
                 ),
                 _ => continue,
             };
             *compared.entry(kind).or_default() += 1;
             if !ok {
-                failures.push(format!("{}: {line}", path.file_name().unwrap().to_string_lossy()));
+                failures.push(format!(
+                    "{}: {line}",
+                    path.file_name().unwrap().to_string_lossy()
+                ));
             }
         }
     }
     eprintln!("compared with the nmea crate: {compared:?}; rejected by it only: {only_ours:?}");
-    assert!(failures.is_empty(), "{} disagreements:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} disagreements:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     for kind in ["GGA", "RMC", "GLL", "ZDA", "GST", "VTG"] {
-        assert!(compared.get(kind).copied().unwrap_or(0) >= 10, "{kind} barely compared: {compared:?}");
+        assert!(
+            compared.get(kind).copied().unwrap_or(0) >= 10,
+            "{kind} barely compared: {compared:?}"
+        );
     }
 }
