@@ -52,6 +52,8 @@ pub struct NavDecodeSummary {
     pub bytes_skipped: u64,
     /// Lines starting with `#` (NMEA only).
     pub comment_lines: u64,
+    /// Lines not starting with `$`/`!`, comments included (NMEA only): skipped, not errors.
+    pub lines_skipped: u64,
 }
 
 impl NavDecodeSummary {
@@ -72,6 +74,7 @@ impl NavDecodeSummary {
         m.insert("decode_errors".into(), self.decode_errors.into());
         m.insert("bytes_skipped".into(), self.bytes_skipped.into());
         m.insert("comment_lines".into(), self.comment_lines.into());
+        m.insert("lines_skipped".into(), self.lines_skipped.into());
         Value::Object(m)
     }
 

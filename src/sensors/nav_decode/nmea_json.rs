@@ -53,6 +53,7 @@ pub(super) fn decode(
     summary.framing_errors = stats.other_faults;
     summary.bytes_skipped = stats.bytes_skipped;
     summary.comment_lines = stats.comment_lines;
+    summary.lines_skipped = stats.skipped_lines;
     Ok(())
 }
 

@@ -78,6 +78,8 @@ pub struct FramingStats {
     pub bytes_skipped: u64,
     /// Lines that started with `#`.
     pub comment_lines: u64,
+    /// Lines that did not start with `$`/`!` (comment lines included).
+    pub skipped_lines: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -173,13 +175,17 @@ impl NmeaFramer {
                         self.begin(b);
                     } else if is_eol {
                         self.state = State::LineStart;
-                    } else if b == b'#' && self.state == State::LineStart {
-                        self.state = State::Comment;
-                        self.stats.comment_lines += 1;
-                        self.stats.bytes_skipped += 1;
                     } else {
-                        self.state = State::Hunting;
+                        if self.state == State::LineStart {
+                            self.stats.skipped_lines += 1;
+                        }
                         self.stats.bytes_skipped += 1;
+                        if b == b'#' && self.state == State::LineStart {
+                            self.state = State::Comment;
+                            self.stats.comment_lines += 1;
+                        } else {
+                            self.state = State::Hunting;
+                        }
                     }
                 }
                 State::Comment => {
@@ -338,6 +344,7 @@ mod tests {
         assert_eq!(out.len(), 1);
         assert!(out[0].is_ok());
         assert_eq!(f.stats().comment_lines, 1);
+        assert_eq!(f.stats().skipped_lines, 2);
         assert_eq!(f.stats().bytes_skipped, 27 + 2);
     }
 
