@@ -115,3 +115,61 @@ pub fn decode_nav_to_json_lines(
 fn opt<T: Into<Value>>(v: Option<T>) -> Value {
     v.map_or(Value::Null, Into::into)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensors::odo::counter_line::{encode, CounterLine, Direction};
+
+    fn lines(format: NavFormat, input: &[u8]) -> (Vec<Value>, NavDecodeSummary) {
+        let mut out = Vec::new();
+        let summary = decode_nav_to_json_lines(format, input, &mut out).unwrap();
+        let values = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        (values, summary)
+    }
+
+    #[test]
+    fn odometer_line_and_summary() {
+        let line = CounterLine {
+            time_ms: 5000,
+            ticks: 1234,
+            direction: Some(Direction::Forward),
+        };
+        let mut input = b"# odometer capture\r\nnoise\r\n".to_vec();
+        input.extend_from_slice(encode(&line).as_bytes());
+        input.extend_from_slice(b"$PRSODO,5100,x,F*00\r\n");
+        let (values, summary) = lines(NavFormat::Nmea, &input);
+        assert_eq!(values[0]["type"], "odometer");
+        assert_eq!(values[0]["ticks"], 1234);
+        assert_eq!(values[0]["direction"], "forward");
+        assert_eq!(values[1]["kind"], "checksum");
+        let last = values.last().unwrap();
+        assert_eq!(last["type"], "summary");
+        assert_eq!(last["lines_skipped"], 2);
+        assert_eq!(last["checksum_errors"], 1);
+        assert_eq!(summary.by_type.get("RSODO"), Some(&1));
+    }
+
+    #[test]
+    fn gga_alone_gives_time_of_day_not_utc() {
+        let gga = b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n";
+        let (values, _) = lines(NavFormat::Nmea, gga);
+        assert_eq!(values[0]["utc_time"], "12:35:19.000");
+        assert!(values[0].get("utc").is_none());
+        assert_eq!(values[0]["alt_m"], 545.4);
+    }
+
+    #[test]
+    fn empty_input_gives_only_a_summary() {
+        for format in [NavFormat::Nmea, NavFormat::Ubx, NavFormat::Mtdata2] {
+            let (values, summary) = lines(format, b"");
+            assert_eq!(values.len(), 1);
+            assert_eq!(summary.messages, 0);
+            assert_eq!(values[0]["format"], format.name());
+        }
+    }
+}

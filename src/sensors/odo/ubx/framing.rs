@@ -170,7 +170,9 @@ impl UbxFramer {
             let total = HEADER_BYTES + len + CHECKSUM_BYTES;
             let frame = rest.get(..total)?;
             let (a, b) = fletcher8(frame.get(2..HEADER_BYTES + len).unwrap_or_default());
-            let (got_a, got_b) = (frame[total - 2], frame[total - 1]);
+            let [.., got_a, got_b] = *frame else {
+                return None;
+            };
             if (a, b) != (got_a, got_b) {
                 self.stats.checksum_errors += 1;
                 self.skip(1);
