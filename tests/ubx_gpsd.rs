@@ -255,3 +255,39 @@ fn nav_pvt_fixes_are_gpsd_tpv_reports() {
         );
     }
 }
+
+#[test]
+fn esf_status_lists_the_sensors_esf_meas_carries() {
+    for (log, fusion_mode) in [("ublox-neo-m8l.log", 1), ("ublox-neo-m8u.log", 0)] {
+        let (values, _) = decode(log);
+        let meas_types: std::collections::BTreeSet<u64> = values
+            .iter()
+            .filter(|v| v["message"] == "ESF-MEAS")
+            .flat_map(|v| {
+                v["measurements"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|m| m["data_type"].as_u64().unwrap())
+            })
+            .collect();
+        let statuses: Vec<&Value> = values
+            .iter()
+            .filter(|v| v["message"] == "ESF-STATUS")
+            .collect();
+        assert!(!statuses.is_empty());
+        for s in statuses {
+            // gpsd reports status 6 (GNSS + dead reckoning) for the M8L: fusion mode 1.
+            assert_eq!(s["fusion_mode"], fusion_mode, "{log}");
+            for sensor in s["sensors"].as_array().unwrap() {
+                let t = sensor["data_type"].as_u64().unwrap();
+                assert!(
+                    meas_types.contains(&t),
+                    "{log}: ESF-STATUS sensor type {t} never in ESF-MEAS {meas_types:?}"
+                );
+                // ESF-MEAS arrives at about 10 Hz in both logs (README).
+                assert!((8..=12).contains(&sensor["freq_hz"].as_u64().unwrap()));
+            }
+        }
+    }
+}

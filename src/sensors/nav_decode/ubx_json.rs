@@ -134,6 +134,19 @@ pub fn message_json(name: &str, message: &UbxMessage) -> Value {
                 .collect();
             json!({"type": "ubx", "message": name, "samples": values})
         }
+        UbxMessage::EsfStatus(st) => {
+            let sensors: Vec<Value> = st
+                .sensors
+                .iter()
+                .map(|x| {
+                    json!({"data_type": x.data_type, "used": x.used, "ready": x.ready,
+                           "calib_status": x.calib_status, "time_status": x.time_status,
+                           "freq_hz": x.freq_hz, "faults": x.faults})
+                })
+                .collect();
+            json!({"type": "ubx", "message": name, "itow_ms": st.itow_ms, "version": st.version,
+                   "fusion_mode": st.fusion_mode, "sensors": sensors})
+        }
         UbxMessage::NavPvt(p) => json!({
             "type": "ubx", "message": name, "itow_ms": p.itow_ms, "utc": p.utc_iso(),
             "fix_type": p.fix_type, "satellites": p.num_sv,

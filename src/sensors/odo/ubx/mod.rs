@@ -4,6 +4,7 @@
 //! u-blox dead-reckoning receiver; NAV-PVT gives its fix. Other messages pass through by name.
 
 pub mod esf;
+pub mod esf_status;
 pub mod framing;
 pub mod nav_pvt;
 
@@ -61,6 +62,7 @@ pub const CLASS_NAV: u8 = 0x01;
 pub enum UbxMessage {
     EsfMeas(esf::EsfMeas),
     EsfRaw(Vec<esf::EsfRawSample>),
+    EsfStatus(esf_status::EsfStatus),
     NavPvt(Box<nav_pvt::NavPvt>),
     /// Any other message: class, id and payload length only.
     Other {
@@ -112,6 +114,7 @@ pub fn decode(frame: &UbxFrame) -> Result<UbxMessage, UbxMessageError> {
     Ok(match (frame.class, frame.id) {
         (CLASS_ESF, 0x02) => UbxMessage::EsfMeas(esf::parse_meas(p)?),
         (CLASS_ESF, 0x03) => UbxMessage::EsfRaw(esf::parse_raw(p)?),
+        (CLASS_ESF, 0x10) => UbxMessage::EsfStatus(esf_status::parse(p)?),
         (CLASS_NAV, 0x07) => UbxMessage::NavPvt(Box::new(nav_pvt::parse(p)?)),
         (class, id) => UbxMessage::Other {
             class,
