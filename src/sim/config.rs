@@ -8,6 +8,7 @@ use thiserror::Error;
 
 use super::raycast::Mount;
 use super::scene::{FlatRoad, Point};
+use crate::sensors::lms::device::Model;
 
 /// Errors reading an emulator configuration file.
 #[derive(Debug, Error)]
@@ -91,7 +92,24 @@ pub const LMS111_NOISE_SIGMA_MM: f64 = 12.0;
 /// Statistical range error of the LMS400 as measured in the thesis, mm (reference §7).
 pub const LMS400_NOISE_SIGMA_MM: f64 = 3.0;
 
+impl From<Model> for ScannerModel {
+    fn from(model: Model) -> Self {
+        match model {
+            Model::Lms111 => ScannerModel::Lms111,
+            Model::Lms400 => ScannerModel::Lms400,
+        }
+    }
+}
+
 impl ScannerModel {
+    /// The protocol's model.
+    pub fn model(self) -> Model {
+        match self {
+            ScannerModel::Lms111 => Model::Lms111,
+            ScannerModel::Lms400 => Model::Lms400,
+        }
+    }
+
     /// The default mount: LMS111 upright at frame height (device 90° straight up); LMS400
     /// upside down beside it, looking at the road surface (device 90° straight down).
     pub fn default_mount(self) -> MountConfig {

@@ -6,24 +6,19 @@
 
 use std::time::Instant;
 
-use super::config::ScannerModel;
 use super::noise::Noise;
 use super::raycast::{self, Mount, WorkingRange};
 use super::scene::Scene;
+use crate::sensors::lms::command::{
+    AUTHORIZED_CLIENT_HASH, LEVEL_AUTHORIZED_CLIENT, LEVEL_SERVICE, SERVICE_HASH,
+};
+use crate::sensors::lms::config::{OutputRange, ScanConfig, ScanDataConfig};
+use crate::sensors::lms::device::Model;
 
 /// Angles on the wire are in 1/10000° (reference §3, §4).
 pub const TENTHOUSANDTHS_PER_DEG: f64 = 10_000.0;
 /// Frequencies on the wire (LMS1xx) are in 1/100 Hz (reference §3, §4).
 pub const CENTIHZ_PER_HZ: f64 = 100.0;
-
-/// `SetAccessMode` level of an authorized client; password hash `F4724744` (reference §5).
-pub const LEVEL_AUTHORIZED_CLIENT: i8 = 3;
-/// Hash of the LMS1xx authorized-client password (reference §5).
-pub const HASH_AUTHORIZED_CLIENT: u32 = 0xF472_4744;
-/// `SetAccessMode` level "service", the LMS400's configuration level (reference §5).
-pub const LEVEL_SERVICE: i8 = 4;
-/// Hash of the LMS400 service password (reference §5).
-pub const HASH_SERVICE: u32 = 0x81BE_23AA;
 
 /// LMS111 working range, m: 0.5 m … 20 m (operating instructions LMS1xx 8012471, tech. data).
 pub const LMS111_RANGE: WorkingRange = WorkingRange {
@@ -41,70 +36,43 @@ pub const LMS111_SERIAL_NUMBER: u32 = 18_090_362;
 /// Serial number of the emulated LMS400 (emulator choice; no capture exists).
 pub const LMS400_SERIAL_NUMBER: u32 = 4_000_001;
 
-/// Scan frequency, sectors, step and field of `mLMPsetscancfg` / `LMPscancfg` (reference §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ScanSettings {
-    pub frequency_centihz: u32,
-    pub resolution_tenmdeg: u32,
-    pub start_tenmdeg: i32,
-    pub stop_tenmdeg: i32,
+/// The LMS111's power-on scan configuration: 50 Hz, 0.5°, −45…225° (reference §4, §7).
+pub const LMS111_DEFAULT_SCAN: ScanConfig = ScanConfig {
+    scan_frequency_centihz: 5000,
+    sectors: 1,
+    angular_step_1e4deg: 5000,
+    start_angle_1e4deg: -450_000,
+    stop_angle_1e4deg: 2_250_000,
+};
+
+/// The LMS400's usual configuration in the thesis: 370 Hz, 0.25°, 55…125° (reference §7).
+pub const LMS400_DEFAULT_SCAN: ScanConfig = ScanConfig {
+    scan_frequency_centihz: 37_000,
+    sectors: 1,
+    angular_step_1e4deg: 2500,
+    start_angle_1e4deg: 550_000,
+    stop_angle_1e4deg: 1_250_000,
+};
+
+/// Scan frequency in Hz of a configuration.
+pub fn frequency_hz(scan: &ScanConfig) -> f64 {
+    f64::from(scan.scan_frequency_centihz) / CENTIHZ_PER_HZ
 }
 
-impl ScanSettings {
-    pub fn frequency_hz(&self) -> f64 {
-        f64::from(self.frequency_centihz) / CENTIHZ_PER_HZ
+/// The output window that sends the whole field of `scan`.
+pub fn full_output(scan: &ScanConfig) -> OutputRange {
+    OutputRange {
+        sectors: scan.sectors,
+        angular_step_1e4deg: scan.angular_step_1e4deg,
+        start_angle_1e4deg: scan.start_angle_1e4deg,
+        stop_angle_1e4deg: scan.stop_angle_1e4deg,
     }
-
-    /// The LMS111's power-on configuration: 50 Hz, 0.5°, −45…225° (reference §4, §7).
-    pub const LMS111_DEFAULT: ScanSettings = ScanSettings {
-        frequency_centihz: 5000,
-        resolution_tenmdeg: 5000,
-        start_tenmdeg: -450_000,
-        stop_tenmdeg: 2_250_000,
-    };
-
-    /// The LMS400's usual configuration in the thesis: 370 Hz, 0.25°, 55…125° (reference §7).
-    pub const LMS400_DEFAULT: ScanSettings = ScanSettings {
-        frequency_centihz: 37_000,
-        resolution_tenmdeg: 2500,
-        start_tenmdeg: 550_000,
-        stop_tenmdeg: 1_250_000,
-    };
-}
-
-/// The angular window that is sent (`LMPoutputRange`, reference §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct OutputWindow {
-    pub resolution_tenmdeg: u32,
-    pub start_tenmdeg: i32,
-    pub stop_tenmdeg: i32,
-}
-
-/// What each scan telegram carries (`LMDscandatacfg`, reference §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ContentSettings {
-    pub remission: bool,
-    /// Remission as 16-bit values (else 8-bit).
-    pub remission_16bit: bool,
-    pub time: bool,
-    /// Send every n-th scan (1 = all).
-    pub every_nth_scan: u16,
-}
-
-impl ContentSettings {
-    /// The real LMS111's: no remission, time stamp on, every scan (reference §4, real bytes).
-    pub const LMS111_DEFAULT: ContentSettings = ContentSettings {
-        remission: false,
-        remission_16bit: false,
-        time: true,
-        every_nth_scan: 1,
-    };
 }
 
 /// The beams of one scan as sent: first angle, step, and per-beam values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BeamValues {
-    pub start_tenmdeg: i32,
+    pub start_angle_1e4deg: i32,
     pub step_tenmdeg: u32,
     /// Distance per beam, mm; 0 = no echo (as the device reports it).
     pub distance_mm: Vec<u16>,
@@ -116,12 +84,12 @@ pub struct BeamValues {
 #[derive(Debug)]
 pub struct DeviceState {
     /// 0 until a successful `SetAccessMode`; `Run` drops it back to 0.
-    pub access_level: i8,
+    pub access_level: u8,
     /// Host dialect chosen with `sWN EIHstCola` (reference §1).
     pub host_cola_b: bool,
-    pub scan: ScanSettings,
-    pub output: OutputWindow,
-    pub content: ContentSettings,
+    pub scan: ScanConfig,
+    pub output: OutputRange,
+    pub content: ScanDataConfig,
     /// The laser measures (`LMCstartmeas` / `LMCstopmeas`).
     pub measuring: bool,
     /// Logged in and not yet `Run`: an LMS1xx pauses its output (reference §10, OI4k).
@@ -136,7 +104,7 @@ pub struct DeviceState {
 /// An emulated scanner: model, where it sits in which scene, and its state.
 #[derive(Debug)]
 pub struct Device {
-    pub model: ScannerModel,
+    pub model: Model,
     pub mount: Mount,
     pub scene: Scene,
     /// Power-on instant: origin of the µs clocks.
@@ -147,16 +115,10 @@ pub struct Device {
 
 impl Device {
     /// A device just powered on, with its default configuration.
-    pub fn new(
-        model: ScannerModel,
-        mount: Mount,
-        scene: Scene,
-        noise: Noise,
-        boot: Instant,
-    ) -> Self {
+    pub fn new(model: Model, mount: Mount, scene: Scene, noise: Noise, boot: Instant) -> Self {
         let scan = match model {
-            ScannerModel::Lms111 => ScanSettings::LMS111_DEFAULT,
-            ScannerModel::Lms400 => ScanSettings::LMS400_DEFAULT,
+            Model::Lms111 => LMS111_DEFAULT_SCAN,
+            Model::Lms400 => LMS400_DEFAULT_SCAN,
         };
         Self {
             model,
@@ -164,19 +126,15 @@ impl Device {
             scene,
             boot,
             serial_number: match model {
-                ScannerModel::Lms111 => LMS111_SERIAL_NUMBER,
-                ScannerModel::Lms400 => LMS400_SERIAL_NUMBER,
+                Model::Lms111 => LMS111_SERIAL_NUMBER,
+                Model::Lms400 => LMS400_SERIAL_NUMBER,
             },
             state: DeviceState {
                 access_level: 0,
                 host_cola_b: true,
                 scan,
-                output: OutputWindow {
-                    resolution_tenmdeg: scan.resolution_tenmdeg,
-                    start_tenmdeg: scan.start_tenmdeg,
-                    stop_tenmdeg: scan.stop_tenmdeg,
-                },
-                content: ContentSettings::LMS111_DEFAULT,
+                output: full_output(&scan),
+                content: ScanDataConfig::default(),
                 measuring: true,
                 config_mode: false,
                 measure_start: boot,
@@ -187,27 +145,25 @@ impl Device {
     }
 
     /// The model's login: level and hash that open configuration (reference §5).
-    pub fn accepts_login(&self, level: i8, hash: u32) -> bool {
+    pub fn accepts_login(&self, level: u8, hash: u32) -> bool {
         match self.model {
-            ScannerModel::Lms111 => {
-                level == LEVEL_AUTHORIZED_CLIENT && hash == HASH_AUTHORIZED_CLIENT
-            }
-            ScannerModel::Lms400 => level == LEVEL_SERVICE && hash == HASH_SERVICE,
+            Model::Lms111 => level == LEVEL_AUTHORIZED_CLIENT && hash == AUTHORIZED_CLIENT_HASH,
+            Model::Lms400 => level == LEVEL_SERVICE && hash == SERVICE_HASH,
         }
     }
 
     /// The access level needed to change the configuration.
-    pub fn config_level(&self) -> i8 {
+    pub fn config_level(&self) -> u8 {
         match self.model {
-            ScannerModel::Lms111 => LEVEL_AUTHORIZED_CLIENT,
-            ScannerModel::Lms400 => LEVEL_SERVICE,
+            Model::Lms111 => LEVEL_AUTHORIZED_CLIENT,
+            Model::Lms400 => LEVEL_SERVICE,
         }
     }
 
     pub fn working_range(&self) -> WorkingRange {
         match self.model {
-            ScannerModel::Lms111 => LMS111_RANGE,
-            ScannerModel::Lms400 => LMS400_RANGE,
+            Model::Lms111 => LMS111_RANGE,
+            Model::Lms400 => LMS400_RANGE,
         }
     }
 
@@ -222,17 +178,13 @@ impl Device {
         let elapsed_s = at
             .saturating_duration_since(self.state.measure_start)
             .as_secs_f64();
-        (elapsed_s * self.state.scan.frequency_hz()) as u64
+        (elapsed_s * frequency_hz(&self.state.scan)) as u64
     }
 
     /// Applies a new scan configuration (already validated) and restarts the scan counter.
-    pub fn apply_scan(&mut self, scan: ScanSettings, now: Instant) {
+    pub fn apply_scan(&mut self, scan: ScanConfig, now: Instant) {
         self.state.scan = scan;
-        self.state.output = OutputWindow {
-            resolution_tenmdeg: scan.resolution_tenmdeg,
-            start_tenmdeg: scan.start_tenmdeg,
-            stop_tenmdeg: scan.stop_tenmdeg,
-        };
+        self.state.output = full_output(&scan);
         self.state.measure_start = now;
     }
 
@@ -244,22 +196,24 @@ impl Device {
     pub fn beam_grid(&self) -> (i32, u32, usize) {
         let scan = self.state.scan;
         let out = self.state.output;
-        let step = i64::from(scan.resolution_tenmdeg.max(1));
+        let step = i64::from(scan.angular_step_1e4deg.max(1));
         let half = step / 2;
-        let (field_start, field_stop) =
-            (i64::from(scan.start_tenmdeg), i64::from(scan.stop_tenmdeg));
-        let lo = i64::from(out.start_tenmdeg).max(field_start) - half;
-        let hi = i64::from(out.stop_tenmdeg).min(field_stop) + half;
+        let (field_start, field_stop) = (
+            i64::from(scan.start_angle_1e4deg),
+            i64::from(scan.stop_angle_1e4deg),
+        );
+        let lo = i64::from(out.start_angle_1e4deg).max(field_start) - half;
+        let hi = i64::from(out.stop_angle_1e4deg).min(field_stop) + half;
         let total = ((field_stop - field_start) / step + 1).max(0);
         let first = (0..total).find(|i| field_start + i * step >= lo);
         let Some(first) = first else {
-            return (scan.start_tenmdeg, scan.resolution_tenmdeg, 0);
+            return (scan.start_angle_1e4deg, scan.angular_step_1e4deg, 0);
         };
         let count = (first..total)
             .take_while(|i| field_start + i * step <= hi)
             .count();
-        let start = i32::try_from(field_start + first * step).unwrap_or(scan.start_tenmdeg);
-        (start, scan.resolution_tenmdeg, count)
+        let start = i32::try_from(field_start + first * step).unwrap_or(scan.start_angle_1e4deg);
+        (start, scan.angular_step_1e4deg, count)
     }
 
     /// Measures one scan of the scene with the current configuration.
@@ -275,7 +229,7 @@ impl Device {
             &mut self.state.noise,
         );
         BeamValues {
-            start_tenmdeg: start,
+            start_angle_1e4deg: start,
             step_tenmdeg: step,
             distance_mm: samples.iter().map(|s| distance_mm(s.range_m)).collect(),
             remission: samples.iter().map(|s| s.remission).collect(),
@@ -306,8 +260,8 @@ mod tests {
     use crate::sim::config::ScannerConfig;
     use crate::sim::scene::FlatRoad;
 
-    fn device(model: ScannerModel) -> Device {
-        let config = ScannerConfig::new(model, "127.0.0.1:0".parse().unwrap());
+    fn device(model: Model) -> Device {
+        let config = ScannerConfig::new(model.into(), "127.0.0.1:0".parse().unwrap());
         Device::new(
             model,
             config.mount(),
@@ -319,16 +273,16 @@ mod tests {
 
     #[test]
     fn lms111_default_sends_541_beams_and_1081_at_quarter_degree() {
-        let mut d = device(ScannerModel::Lms111);
+        let mut d = device(Model::Lms111);
         assert_eq!(d.beam_grid(), (-450_000, 5000, 541));
         // The real device's slightly narrower output window still gives 541 beams.
-        d.state.output.start_tenmdeg = -449_997;
-        d.state.output.stop_tenmdeg = 2_249_997;
+        d.state.output.start_angle_1e4deg = -449_997;
+        d.state.output.stop_angle_1e4deg = 2_249_997;
         assert_eq!(d.beam_grid().2, 541);
-        let quarter = ScanSettings {
-            frequency_centihz: 2500,
-            resolution_tenmdeg: 2500,
-            ..ScanSettings::LMS111_DEFAULT
+        let quarter = ScanConfig {
+            scan_frequency_centihz: 2500,
+            angular_step_1e4deg: 2500,
+            ..LMS111_DEFAULT_SCAN
         };
         d.apply_scan(quarter, Instant::now());
         let beams = d.measure();
@@ -341,21 +295,20 @@ mod tests {
 
     #[test]
     fn output_window_narrows_the_beams() {
-        let mut d = device(ScannerModel::Lms111);
-        d.state.output.start_tenmdeg = 0;
-        d.state.output.stop_tenmdeg = 1_800_000;
+        let mut d = device(Model::Lms111);
+        d.state.output.start_angle_1e4deg = 0;
+        d.state.output.stop_angle_1e4deg = 1_800_000;
         assert_eq!(d.beam_grid(), (0, 5000, 361));
     }
 
     #[test]
     fn lms400_at_500_hz_0_3636_deg_looks_down_within_its_range() {
-        let mut d = device(ScannerModel::Lms400);
+        let mut d = device(Model::Lms400);
         d.apply_scan(
-            ScanSettings {
-                frequency_centihz: 50_000,
-                resolution_tenmdeg: 3636,
-                start_tenmdeg: 550_000,
-                stop_tenmdeg: 1_250_000,
+            ScanConfig {
+                scan_frequency_centihz: 50_000,
+                angular_step_1e4deg: 3636,
+                ..LMS400_DEFAULT_SCAN
             },
             Instant::now(),
         );
@@ -381,11 +334,11 @@ mod tests {
 
     #[test]
     fn logins_are_model_specific_and_clocks_wrap() {
-        let d = device(ScannerModel::Lms111);
+        let d = device(Model::Lms111);
         assert!(d.accepts_login(3, 0xF472_4744));
         assert!(!d.accepts_login(3, 0x1234_5678));
         assert!(!d.accepts_login(4, 0x81BE_23AA));
-        assert!(device(ScannerModel::Lms400).accepts_login(4, 0x81BE_23AA));
+        assert!(device(Model::Lms400).accepts_login(4, 0x81BE_23AA));
         let t = d.boot + std::time::Duration::from_micros((1u64 << 32) + 5);
         assert_eq!(d.clock_us(t), 5);
     }

@@ -49,6 +49,11 @@ impl Pacer {
         self.start + self.period * k
     }
 
+    /// When the next scan is due.
+    pub fn next_due(&self) -> Instant {
+        self.due(self.next_index)
+    }
+
     /// The scan to send at `now`, or when to wake up next; skips a backlog beyond
     /// [`MAX_BACKLOG_SCANS`]. Returns how many scans were skipped alongside.
     pub fn tick(&mut self, now: Instant) -> (Tick, u64) {

@@ -59,7 +59,11 @@ impl LmsServer {
     }
 }
 
-async fn accept_loop(listener: TcpListener, device: Arc<EmulatedLms>, mut stopped: watch::Receiver<bool>) {
+async fn accept_loop(
+    listener: TcpListener,
+    device: Arc<EmulatedLms>,
+    mut stopped: watch::Receiver<bool>,
+) {
     let mut sessions = tokio::task::JoinSet::new();
     loop {
         tokio::select! {
@@ -80,7 +84,12 @@ async fn accept_loop(listener: TcpListener, device: Arc<EmulatedLms>, mut stoppe
 }
 
 /// One connection: answers requests and streams scans until the peer leaves or we stop.
-async fn serve(mut stream: TcpStream, peer: SocketAddr, mut session: Session, mut stopped: watch::Receiver<bool>) {
+async fn serve(
+    mut stream: TcpStream,
+    peer: SocketAddr,
+    mut session: Session,
+    mut stopped: watch::Receiver<bool>,
+) {
     if let Err(err) = stream.set_nodelay(true) {
         debug!(%err, "TCP_NODELAY not set");
     }
