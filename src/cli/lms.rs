@@ -5,7 +5,8 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use roadscan::sensors::lms::client::{
-    ClientOptions, DeviceConfig, LmsClient, ScanSettings, ScanStream, StreamStats,
+    check_settings, device_state_meaning, ClientOptions, DeviceConfig, LmsClient, ScanStream,
+    StreamStats,
 };
 use roadscan::sensors::lms::device::Model;
 use roadscan::sensors::lms::framing::Dialect;
@@ -109,7 +110,7 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
                 id.firmware.as_deref().unwrap_or("(not reported)")
             );
             match id.device_state {
-                Some(s) => println!("state:    {s} ({})", device_state_name(s)),
+                Some(s) => println!("state:    {s} ({})", device_state_meaning(s)),
                 None => println!("state:    (not reported)"),
             }
         }
@@ -124,14 +125,10 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
             resolution: Some(resolution_deg),
             save,
         } => {
-            let settings = ScanSettings {
-                frequency_hz,
-                resolution_deg,
-            };
-            // Validation happens before connecting: refused settings never reach the device.
-            options.model.check(&settings)?;
+            // Validated before connecting: refused settings never reach the device.
+            let settings = check_settings(options.model, frequency_hz, resolution_deg)?;
             let mut client = LmsClient::connect(&args.addr, options).await?;
-            let applied = client.configure(&settings, save).await?;
+            let applied = client.apply(&settings, save).await?;
             println!("device answer: {}", applied.answer);
             println!("read back:");
             print_config(&applied.read_back);
@@ -147,17 +144,8 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn device_state_name(state: u8) -> &'static str {
-    match state {
-        0 => "busy",
-        1 => "ready",
-        2 => "error",
-        _ => "undocumented",
-    }
-}
-
 fn print_config(config: &DeviceConfig) {
-    println!("{config}");
+    print!("{config}");
 }
 
 async fn stream(

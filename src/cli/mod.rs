@@ -2,6 +2,7 @@
 
 mod decode;
 mod lms;
+mod lms_json;
 mod sim;
 
 use std::process::ExitCode;

@@ -8,6 +8,8 @@
 
 mod backoff;
 mod loss;
+mod operations;
+mod stream;
 
 use std::collections::VecDeque;
 use std::time::Duration;
@@ -19,11 +21,23 @@ use tokio::time::Instant;
 
 pub use backoff::Backoff;
 pub use loss::LossCounter;
+pub use operations::{
+    device_state_meaning, scan_status_meaning, Applied, DeviceConfig, Identity, Lms400Geometry,
+    LmsClient,
+};
+pub use stream::{ScanStream, StreamStats};
 
+use super::command::{
+    Request, AUTHORIZED_CLIENT_HASH, LEVEL_AUTHORIZED_CLIENT, LEVEL_SERVICE, SERVICE_HASH,
+};
+use super::config::ScanDataConfig;
+use super::device::{validate, Model, ScanSettings};
 use super::framing::{encode_frame, Dialect, Frame, FrameDecoder};
 use super::header::{split_header, Kind};
 use super::lms400::Lms400Scan;
 use super::scandata::{ScanData, LMDSCANDATA};
+use super::sopas_error::SopasError;
+use super::telegram::Reply;
 
 /// Bytes read from the socket per call.
 const READ_CHUNK_BYTES: usize = 64 * 1024;
@@ -53,9 +67,11 @@ pub enum ClientError {
         source: std::io::Error,
     },
     #[error("login refused by the device: level {level}, hash {hash:08X} (sAN SetAccessMode 0)")]
-    LoginRefused { level: i8, hash: u32 },
-    #[error("{command}: access denied (sFA 1, user level too low; log in first)")]
-    AccessDenied { command: String },
+    LoginRefused { level: u8, hash: u32 },
+    #[error(
+        "{command}: access denied by the device (sFA {code:X}: user level too low, log in first)"
+    )]
+    AccessDenied { command: String, code: u16 },
     #[error("{command}: device error sFA {code:#X} ({meaning})")]
     Device {
         command: String,
@@ -113,80 +129,88 @@ impl Scan {
     }
 }
 
-/// What answers a request: type and name (`sFA` always matches).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Expect<'a> {
-    kind: Kind,
-    name: &'a str,
+/// How to reach and treat one scanner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClientOptions {
+    pub model: Model,
+    /// Framing on the wire. The LMS1xx uses it for arguments too; the LMS400 always writes
+    /// its arguments as ASCII (reference §8).
+    pub dialect: Dialect,
+    pub connect_timeout: Duration,
+    /// Time allowed for every answer.
+    pub answer_timeout: Duration,
+    /// `SetAccessMode` level and password hash (reference §5).
+    pub login_level: u8,
+    pub password_hash: u32,
+    /// What each LMS1xx scan carries, written by [`LmsClient::configure`].
+    pub content: ScanDataConfig,
+    /// A stream is dead after this many scan periods without a scan …
+    pub dead_link_periods: u32,
+    /// … but never sooner than this (absorbs scheduler jitter on a loaded host).
+    pub dead_link_min: Duration,
+    /// Reconnection back-off: first delay and cap.
+    pub backoff_initial: Duration,
+    pub backoff_max: Duration,
 }
 
-/// The answer type to a request type.
-fn answer_kind(request: Kind) -> Option<Kind> {
-    match request {
-        Kind::Read => Some(Kind::ReadAnswer),
-        Kind::Write => Some(Kind::WriteAnswer),
-        Kind::Method => Some(Kind::MethodAnswer),
-        Kind::Event => Some(Kind::EventAnswer),
-        _ => None,
+/// Default connect timeout: a scanner on the vehicle LAN answers within milliseconds.
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(3);
+/// Default answer timeout.
+pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
+/// Scan periods without a scan before the link counts as dead.
+pub const DEAD_LINK_PERIODS: u32 = 5;
+/// Lower bound of the dead-link timeout.
+pub const DEAD_LINK_MIN: Duration = Duration::from_millis(200);
+
+impl ClientOptions {
+    /// Defaults for `model`: its login (LMS1xx level 3 `F4724744`, LMS400 level 4
+    /// `81BE23AA`, reference §5), 3 s connect, 2 s answer timeouts.
+    pub fn new(model: Model, dialect: Dialect) -> Self {
+        let (login_level, password_hash) = match model {
+            Model::Lms111 => (LEVEL_AUTHORIZED_CLIENT, AUTHORIZED_CLIENT_HASH),
+            Model::Lms400 => (LEVEL_SERVICE, SERVICE_HASH),
+        };
+        Self {
+            model,
+            dialect,
+            connect_timeout: CONNECT_TIMEOUT,
+            answer_timeout: ANSWER_TIMEOUT,
+            login_level,
+            password_hash,
+            content: ScanDataConfig::default(),
+            dead_link_periods: DEAD_LINK_PERIODS,
+            dead_link_min: DEAD_LINK_MIN,
+            backoff_initial: Duration::from_millis(100),
+            backoff_max: Duration::from_secs(5),
+        }
+    }
+
+    /// Dialect of request and answer arguments.
+    pub fn args_dialect(&self) -> Dialect {
+        match self.model {
+            Model::Lms111 => self.dialect,
+            Model::Lms400 => Dialect::ColaA,
+        }
     }
 }
 
-/// What a received frame is, relative to the outstanding request.
-#[derive(Debug, PartialEq, Eq)]
-enum Classified {
-    Answer,
-    /// `sFA` with its code.
-    Error(u16),
-    /// `sMA <name>`: accepted, the answer follows.
-    Accepted,
-    Scan,
-    Other,
+/// Checks settings against the model's table; nothing is sent when they are refused.
+pub fn check_settings(
+    model: Model,
+    frequency_hz: f64,
+    step_deg: f64,
+) -> Result<ScanSettings, ClientError> {
+    validate(model, frequency_hz, step_deg).map_err(|e| ClientError::InvalidSettings {
+        reason: e.to_string(),
+    })
 }
 
-fn classify(frame: &Frame, expect: Option<Expect<'_>>) -> Classified {
-    if frame.is_lms400_measurement() {
-        return Classified::Scan;
-    }
-    let Ok(header) = split_header(&frame.payload, frame.dialect) else {
-        return Classified::Other;
-    };
-    if header.kind == Kind::EventData && header.name == LMDSCANDATA {
-        return Classified::Scan;
-    }
-    let Some(expect) = expect else {
-        return Classified::Other;
-    };
-    match header.kind {
-        Kind::Error => Classified::Error(sfa_code(header.args, frame.dialect)),
-        Kind::MethodAccepted if header.name == expect.name => Classified::Accepted,
-        kind if kind == expect.kind && header.name == expect.name => Classified::Answer,
-        _ => Classified::Other,
-    }
-}
-
-/// The u16 code of an `sFA` (CoLa-B binary right after the type, CoLa-A one hex token).
-fn sfa_code(args: &[u8], dialect: Dialect) -> u16 {
-    match dialect {
-        Dialect::ColaB => match args {
-            [hi, lo, ..] => u16::from_be_bytes([*hi, *lo]),
-            [lo] => u16::from(*lo),
-            [] => SFA_UNKNOWN_ERROR,
-        },
-        Dialect::ColaA => std::str::from_utf8(args)
-            .ok()
-            .and_then(|t| u16::from_str_radix(t.trim(), 16).ok())
-            .unwrap_or(SFA_UNKNOWN_ERROR),
-    }
-}
-
-/// `sFA 6`: unknown error (reference §6), used when the code itself is unreadable.
-const SFA_UNKNOWN_ERROR: u16 = 6;
-
-/// A TCP connection speaking one dialect, with frame decoding and a scan queue.
+/// A TCP connection with frame decoding and a queue for scans that arrive between answers.
 #[derive(Debug)]
 pub struct Link {
     addr: String,
-    dialect: Dialect,
+    framing: Dialect,
+    args: Dialect,
     stream: TcpStream,
     decoder: FrameDecoder,
     buf: Vec<u8>,
@@ -201,7 +225,8 @@ impl Link {
     /// Opens a TCP connection within `timeout`.
     pub async fn connect(
         addr: &str,
-        dialect: Dialect,
+        framing: Dialect,
+        args: Dialect,
         timeout: Duration,
     ) -> Result<Self, ClientError> {
         let stream = match tokio::time::timeout(timeout, TcpStream::connect(addr)).await {
@@ -219,11 +244,12 @@ impl Link {
             }
             Ok(Ok(stream)) => stream,
         };
-        // Small requests must not wait for Nagle's algorithm.
+        // Small requests must not wait for Nagle's algorithm; failure only costs latency.
         let _ = stream.set_nodelay(true);
         Ok(Self {
             addr: addr.to_owned(),
-            dialect,
+            framing,
+            args,
             stream,
             decoder: FrameDecoder::new(),
             buf: vec![0; READ_CHUNK_BYTES],
@@ -237,25 +263,17 @@ impl Link {
         &self.addr
     }
 
-    pub fn dialect(&self) -> Dialect {
-        self.dialect
+    /// Switches the dialect used from now on (after `sWN EIHstCola`).
+    pub fn set_dialect(&mut self, framing: Dialect, args: Dialect) {
+        self.framing = framing;
+        self.args = args;
     }
 
-    /// Switches the framing used from now on (after `sWN EIHstCola`).
-    pub fn set_dialect(&mut self, dialect: Dialect) {
-        self.dialect = dialect;
-    }
-
-    /// Frames and sends one payload.
-    pub async fn send(&mut self, payload: &[u8]) -> Result<(), ClientError> {
-        let bytes = encode_frame(self.dialect, payload);
-        self.stream
-            .write_all(&bytes)
-            .await
-            .map_err(|source| ClientError::Io {
-                addr: self.addr.clone(),
-                source,
-            })
+    fn io_error(&self, source: std::io::Error) -> ClientError {
+        ClientError::Io {
+            addr: self.addr.clone(),
+            source,
+        }
     }
 
     /// The next frame before `deadline`; `None` when the deadline passes first.
@@ -264,8 +282,7 @@ impl Link {
             if let Some(frame) = self.decoder.next_frame() {
                 return Ok(Some(frame));
             }
-            let read = tokio::time::timeout_at(deadline, self.stream.read(&mut self.buf)).await;
-            match read {
+            match tokio::time::timeout_at(deadline, self.stream.read(&mut self.buf)).await {
                 Err(_) => return Ok(None),
                 Ok(Ok(0)) => {
                     return Err(ClientError::Closed {
@@ -273,53 +290,50 @@ impl Link {
                     })
                 }
                 Ok(Ok(n)) => self.decoder.push(self.buf.get(..n).unwrap_or_default()),
-                Ok(Err(source)) => {
-                    return Err(ClientError::Io {
-                        addr: self.addr.clone(),
-                        source,
-                    })
-                }
+                Ok(Err(source)) => return Err(self.io_error(source)),
             }
         }
     }
 
-    fn queue_scan(&mut self, frame: Frame) {
-        let Some(scan) = decode_scan(&frame) else {
-            self.unexpected_frames += 1;
-            return;
-        };
+    /// Decodes `frame` as a scan telegram if it is one.
+    fn as_scan(&self, frame: &Frame) -> Option<Scan> {
+        if frame.is_lms400_measurement() {
+            return Lms400Scan::decode(&frame.payload)
+                .ok()
+                .map(|s| Scan::Lms400(Box::new(s)));
+        }
+        let header = split_header(&frame.payload, frame.dialect).ok()?;
+        if header.kind != Kind::EventData || header.name != LMDSCANDATA {
+            return None;
+        }
+        ScanData::decode(&frame.payload, frame.dialect)
+            .ok()
+            .map(|s| Scan::Lmd(Box::new(s)))
+    }
+
+    fn queue(&mut self, telegram: ScanTelegram) {
         if self.scans.len() >= MAX_QUEUED_SCANS {
             self.scans.pop_front();
             self.scans_dropped += 1;
         }
-        self.scans.push_back(ScanTelegram {
-            received: Instant::now(),
-            frame,
-            scan,
-        });
+        self.scans.push_back(telegram);
     }
 
-    /// Sends `payload` and waits for its answer frame (queueing scans that arrive meanwhile).
-    /// `command` names the request in errors.
+    /// Sends `request` and waits for its answer (scans arriving meanwhile are queued).
+    /// Returns the answer frame as received and its decoding; `sFA` becomes an error.
     pub async fn exchange(
         &mut self,
-        payload: &[u8],
+        request: &Request,
         timeout: Duration,
-    ) -> Result<Frame, ClientError> {
-        let header = split_header(payload, self.dialect).map_err(|e| ClientError::BadAnswer {
-            command: String::from_utf8_lossy(
-                payload.get(..payload.len().min(32)).unwrap_or_default(),
-            )
-            .into_owned(),
-            reason: format!("request not well formed: {e}"),
-        })?;
-        let command = format!("{} {}", header.kind, header.name);
-        let kind = answer_kind(header.kind).ok_or_else(|| ClientError::BadAnswer {
-            command: command.clone(),
-            reason: "not a request type".to_owned(),
-        })?;
-        let name = header.name.to_owned();
-        self.send(payload).await?;
+    ) -> Result<(Frame, Reply), ClientError> {
+        let (kind, name) = request.kind_and_name();
+        let command = format!("{kind} {name}");
+        let expected = answer_kind(kind);
+        let bytes = encode_frame(self.framing, &request.encode(self.args));
+        self.stream
+            .write_all(&bytes)
+            .await
+            .map_err(|e| self.io_error(e))?;
         let deadline = Instant::now() + timeout;
         loop {
             let Some(frame) = self.next_frame(deadline).await? else {
@@ -328,13 +342,41 @@ impl Link {
                     timeout_ms: millis(timeout),
                 });
             };
-            match classify(&frame, Some(Expect { kind, name: &name })) {
-                Classified::Answer => return Ok(frame),
-                Classified::Error(code) => return Err(device_error(&command, code)),
-                Classified::Accepted => {}
-                Classified::Scan => self.queue_scan(frame),
-                Classified::Other => self.unexpected_frames += 1,
+            if let Some(scan) = self.as_scan(&frame) {
+                self.queue(ScanTelegram {
+                    received: Instant::now(),
+                    frame,
+                    scan,
+                });
+                continue;
             }
+            let reply = match Reply::decode(&frame.payload, self.args) {
+                Ok(reply) => reply,
+                Err(err) => {
+                    // An answer of the right name that does not decode is fatal for this
+                    // request; anything else is counted and skipped.
+                    let ours = split_header(&frame.payload, self.args)
+                        .is_ok_and(|h| Some(h.kind) == expected && h.name == name);
+                    if ours {
+                        return Err(ClientError::BadAnswer {
+                            command,
+                            reason: err.to_string(),
+                        });
+                    }
+                    self.unexpected_frames += 1;
+                    continue;
+                }
+            };
+            match &reply {
+                Reply::Error(code) => return Err(device_error(&command, *code)),
+                Reply::MethodAccepted { name: accepted } if accepted == name => continue,
+                _ => {}
+            }
+            let (got_kind, got_name) = reply.kind_and_name();
+            if Some(got_kind) == expected && got_name == name {
+                return Ok((frame, reply));
+            }
+            self.unexpected_frames += 1;
         }
     }
 
@@ -351,76 +393,44 @@ impl Link {
             let Some(frame) = self.next_frame(deadline).await? else {
                 return Ok(None);
             };
-            match classify(&frame, None) {
-                Classified::Scan => {
-                    self.queue_scan(frame);
-                    if let Some(scan) = self.scans.pop_front() {
-                        return Ok(Some(scan));
-                    }
+            match self.as_scan(&frame) {
+                Some(scan) => {
+                    return Ok(Some(ScanTelegram {
+                        received: Instant::now(),
+                        frame,
+                        scan,
+                    }))
                 }
-                _ => self.unexpected_frames += 1,
+                None => self.unexpected_frames += 1,
             }
         }
     }
 }
 
-/// Decodes a scan frame; `None` if it is not one or is malformed.
-fn decode_scan(frame: &Frame) -> Option<Scan> {
-    if frame.is_lms400_measurement() {
-        return Lms400Scan::decode(&frame.payload)
-            .ok()
-            .map(|s| Scan::Lms400(Box::new(s)));
-    }
-    ScanData::decode(&frame.payload, frame.dialect)
-        .ok()
-        .map(|s| Scan::Lmd(Box::new(s)))
-}
-
-/// Meaning of an `sFA` code (reference §6).
-pub fn sopas_error_meaning(code: u16) -> &'static str {
-    match code {
-        0 => "OK",
-        1 => "method access denied (user level too low)",
-        2 => "unknown method index",
-        3 => "unknown variable index",
-        4 => "local condition failed (value out of range)",
-        5 => "invalid data",
-        6 => "unknown error",
-        7 => "buffer overflow",
-        8 => "buffer underflow",
-        9 => "unknown type",
-        0xA => "variable write access denied",
-        0xB => "unknown command for name server",
-        0xC => "unknown CoLa command",
-        0xD => "method server busy",
-        0xE => "flex array out of bounds",
-        0xF => "unknown event index",
-        0x10 => "CoLa-A value overflow",
-        0x11 => "CoLa-A invalid character",
-        0x12 => "OSAI no message",
-        0x13 => "OSAI no answer message",
-        0x14 => "internal error",
-        0x15 => "hub address corrupted",
-        0x16 => "hub address decoding",
-        0x17 => "hub address exceeded",
-        0x18 => "hub address blank expected",
-        0x19 => "asynchronous methods suppressed",
-        0x20 => "complex arrays not supported",
-        _ => "undocumented error code",
+/// The answer type of a request type (reference §1).
+fn answer_kind(request: Kind) -> Option<Kind> {
+    match request {
+        Kind::Read => Some(Kind::ReadAnswer),
+        Kind::Write => Some(Kind::WriteAnswer),
+        Kind::Method => Some(Kind::MethodAnswer),
+        Kind::Event => Some(Kind::EventAnswer),
+        _ => None,
     }
 }
 
-fn device_error(command: &str, code: u16) -> ClientError {
-    if code == 1 {
-        ClientError::AccessDenied {
-            command: command.to_owned(),
+fn device_error(command: &str, error: SopasError) -> ClientError {
+    match error {
+        SopasError::MethodAccessDenied | SopasError::VariableWriteAccessDenied => {
+            ClientError::AccessDenied {
+                command: command.to_owned(),
+                code: error.code(),
+            }
         }
-    } else {
-        ClientError::Device {
+        _ => ClientError::Device {
             command: command.to_owned(),
-            code,
-            meaning: sopas_error_meaning(code),
-        }
+            code: error.code(),
+            meaning: error.meaning(),
+        },
     }
 }
 
