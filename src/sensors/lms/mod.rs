@@ -17,6 +17,7 @@
 //! assert_eq!(Reply::decode(&frame.payload, frame.dialect).unwrap(), Reply::Run { ok: true });
 //! ```
 
+pub mod client;
 pub mod command;
 pub mod config;
 pub mod device;
