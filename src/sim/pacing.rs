@@ -13,10 +13,10 @@ pub struct Pacer {
     next_index: u64,
 }
 
-/// Falling further behind than this many periods (a stalled reader, a suspended process)
-/// makes the scanner skip the missed scans instead of sending them in a burst, as a real
-/// scanner with a full send buffer drops them.
-pub const MAX_BACKLOG_SCANS: u64 = 25;
+/// Falling further behind than this (a stalled reader, a suspended process) makes the
+/// scanner skip the missed scans instead of sending them in a burst, as a real scanner with
+/// a full send buffer drops them. Half a second absorbs scheduler stalls of a loaded host.
+pub const MAX_BACKLOG: Duration = Duration::from_millis(500);
 
 /// What the pacer decided at a wake-up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,14 +55,15 @@ impl Pacer {
     }
 
     /// The scan to send at `now`, or when to wake up next; skips a backlog beyond
-    /// [`MAX_BACKLOG_SCANS`]. Returns how many scans were skipped alongside.
+    /// [`MAX_BACKLOG`]. Returns how many scans were skipped alongside.
     pub fn tick(&mut self, now: Instant) -> (Tick, u64) {
         let due = self.due(self.next_index);
         if now < due {
             return (Tick::WaitUntil(due), 0);
         }
         let behind = ((now - due).as_secs_f64() / self.period.as_secs_f64()) as u64;
-        let skipped = behind.saturating_sub(MAX_BACKLOG_SCANS);
+        let max_backlog = (MAX_BACKLOG.as_secs_f64() / self.period.as_secs_f64()) as u64;
+        let skipped = behind.saturating_sub(max_backlog);
         self.next_index += skipped;
         let index = self.next_index;
         self.next_index += 1;
@@ -103,7 +104,8 @@ mod tests {
         let t0 = Instant::now();
         let mut pacer = Pacer::new(t0, 100.0);
         let (tick, skipped) = pacer.tick(t0 + Duration::from_secs(10));
-        assert_eq!(skipped, 1000 - MAX_BACKLOG_SCANS);
-        assert_eq!(tick, Tick::Send(1000 - MAX_BACKLOG_SCANS));
+        // 10 s late at 100 Hz: 1000 scans due, the last 0.5 s (50 scans) still sent.
+        assert_eq!(skipped, 950);
+        assert_eq!(tick, Tick::Send(950));
     }
 }
