@@ -15,6 +15,14 @@ use tokio::time::Instant;
 
 use super::lms_json::scan_json;
 
+/// `println!` that reports a closed stdout (e.g. `| head`) as an error instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).context("cannot write to stdout")?
+    }};
+}
+
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Scanner address, HOST:PORT (e.g. 192.168.0.1:2111, or the emulator's 127.0.0.1:2111).
@@ -101,24 +109,24 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
         Verb::Ident => {
             let mut client = LmsClient::connect(&args.addr, options).await?;
             let id = client.identity().await?;
-            println!(
+            say!(
                 "device:   {}",
                 id.ident.as_deref().unwrap_or("(not reported)")
             );
-            println!(
+            say!(
                 "firmware: {}",
                 id.firmware.as_deref().unwrap_or("(not reported)")
             );
             match id.device_state {
-                Some(s) => println!("state:    {s} ({})", device_state_meaning(s)),
-                None => println!("state:    (not reported)"),
+                Some(s) => say!("state:    {s} ({})", device_state_meaning(s)),
+                None => say!("state:    (not reported)"),
             }
         }
         Verb::Config {
             frequency: None, ..
         } => {
             let mut client = LmsClient::connect(&args.addr, options).await?;
-            print_config(&client.read_config().await?);
+            print_config(&client.read_config().await?)?;
         }
         Verb::Config {
             frequency: Some(frequency_hz),
@@ -129,23 +137,24 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
             let settings = check_settings(options.model, frequency_hz, resolution_deg)?;
             let mut client = LmsClient::connect(&args.addr, options).await?;
             let applied = client.apply(&settings, save).await?;
-            println!("device answer: {}", applied.answer);
-            println!("read back:");
-            print_config(&applied.read_back);
+            say!("device answer: {}", applied.answer);
+            say!("read back:");
+            print_config(&applied.read_back)?;
         }
         Verb::Config { .. } => anyhow::bail!("give --frequency and --resolution together"),
         Verb::Scan => {
             let mut client = LmsClient::connect(&args.addr, options).await?;
             let scan = client.poll_scan().await?;
-            println!("{}", scan_json(&scan.scan));
+            say!("{}", scan_json(&scan.scan));
         }
         Verb::Stream { seconds, json } => stream(&args.addr, options, seconds, json).await?,
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_config(config: &DeviceConfig) {
-    print!("{config}");
+fn print_config(config: &DeviceConfig) -> anyhow::Result<()> {
+    say!("{}", config.to_string().trim_end());
+    Ok(())
 }
 
 async fn stream(
@@ -180,13 +189,13 @@ async fn stream(
             let received = stats.received - window.received;
             let lost = stats.lost - window.lost;
             if json_out {
-                println!(
+                say!(
                     "{}",
                     json!({"second": second, "received": received, "lost": lost,
                            "rate_hz": received as f64, "reconnects": stats.reconnects})
                 );
             } else {
-                println!("{second:>4} s  {received:>5} scans/s  lost {lost}");
+                say!("{second:>4} s  {received:>5} scans/s  lost {lost}");
             }
             window = stats;
             second += 1;
@@ -196,16 +205,18 @@ async fn stream(
     stream.close().await;
     let rate_hz = mean_rate_hz(&stats, first_at, last_at);
     if json_out {
-        println!(
+        say!(
             "{}",
             json!({"summary": true, "rate_hz": rate_hz, "lost": stats.lost,
                    "received": stats.received, "reconnects": stats.reconnects,
                    "seconds": seconds})
         );
     } else {
-        println!(
+        say!(
             "rate {rate_hz:.2} Hz, received {}, lost {}, reconnects {}",
-            stats.received, stats.lost, stats.reconnects
+            stats.received,
+            stats.lost,
+            stats.reconnects
         );
     }
     Ok(())

@@ -16,10 +16,11 @@
 //! with `sWN EIHstCola` on this session, else that of the last request.
 
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::{Instant, SystemTime};
+use std::time::Instant;
 
 use super::config::ScannerConfig;
-use super::lms_state::{self, remission_u16, remission_u8, BeamValues, Device};
+use super::lms_state::{self, Device};
+use super::lms_telegrams::{lmd_scan, lms400_scan};
 use super::noise::Noise;
 use super::pacing::{Pacer, Tick};
 use super::scene::Scene;
@@ -28,8 +29,8 @@ use crate::sensors::lms::config::ScanConfig;
 use crate::sensors::lms::device::{validate, Model, SettingsError, LMS111_PAIRS};
 use crate::sensors::lms::framing::{encode_frame_into, Dialect, Frame};
 use crate::sensors::lms::header::{HeaderError, Kind};
-use crate::sensors::lms::lms400::{Lms400Format, Lms400Scan};
-use crate::sensors::lms::scandata::{Channel, ScanData, ScanSource, Timestamp};
+use crate::sensors::lms::lms400::Lms400Format;
+use crate::sensors::lms::scandata::ScanSource;
 use crate::sensors::lms::sopas_error::SopasError;
 use crate::sensors::lms::telegram::{DeviceState as StateCode, Reply, ScanConfigStatus};
 
@@ -40,8 +41,6 @@ pub const LMS400_FIRMWARE: &str = "V1.20";
 /// `DeviceIdent` names (type codes of the LMS111-10100 and LMS400-1000 datasheets).
 pub const LMS111_IDENT: &str = "LMS111-10100";
 pub const LMS400_IDENT: &str = "LMS400-1000";
-/// Angular units per full turn: 360° in 1/10000° (reference §3).
-const TURN_1E4DEG: f64 = 3_600_000.0;
 
 /// One emulated scanner shared by all its connections.
 #[derive(Debug)]
@@ -420,7 +419,7 @@ impl Session {
         let lms = Arc::clone(&self.lms);
         let mut dev = lms.lock();
         let every = u64::from(dev.state.content.output_rate.max(1));
-        if self.stream == Some(Stream::Lmd) && index % every != 0 {
+        if self.stream == Some(Stream::Lmd) && !index.is_multiple_of(every) {
             return;
         }
         let beams = dev.measure();
@@ -519,122 +518,6 @@ fn lms400_quality(frequency_hz: f64) -> u32 {
     (10.0 - 5.0 * (frequency_hz - 200.0) / 300.0)
         .round()
         .clamp(5.0, 10.0) as u32
-}
-
-/// The LMDscandata telegram of one measured scan.
-fn lmd_scan(
-    dev: &Device,
-    beams: &BeamValues,
-    counter: u16,
-    due: Instant,
-    now: Instant,
-) -> ScanData {
-    let scan = &dev.state.scan;
-    let content = &dev.state.content;
-    let step = u16::try_from(beams.step_tenmdeg).unwrap_or(u16::MAX);
-    let header = |name: &[u8; 5]| (*name, beams.start_angle_1e4deg, step);
-    let channel16 = |(name, start, step): ([u8; 5], i32, u16), values: Vec<u16>| Channel {
-        name,
-        scale_factor: 1.0,
-        scale_offset: 0.0,
-        start_angle_1e4deg: start,
-        angular_step_1e4deg: step,
-        values,
-    };
-    let mut channels_16bit = vec![channel16(header(b"DIST1"), beams.distance_mm.clone())];
-    let mut channels_8bit = Vec::new();
-    if content.remission && content.remission_16bit {
-        let values = beams.remission.iter().map(|&r| remission_u16(r)).collect();
-        channels_16bit.push(channel16(header(b"RSSI1"), values));
-    } else if content.remission {
-        channels_8bit.push(Channel {
-            name: *b"RSSI1",
-            scale_factor: 1.0,
-            scale_offset: 0.0,
-            start_angle_1e4deg: beams.start_angle_1e4deg,
-            angular_step_1e4deg: step,
-            values: beams.remission.iter().map(|&r| remission_u8(r)).collect(),
-        });
-    }
-    // Measurement frequency = beams per second over a full turn, in units of 100 Hz [§3]:
-    // 50 Hz at 0.5° → 36 kHz → 360.
-    let beams_per_turn = TURN_1E4DEG / f64::from(scan.angular_step_1e4deg.max(1));
-    let measurement_100hz = (lms_state::frequency_hz(scan) * beams_per_turn / 100.0).round() as u32;
-    ScanData {
-        version: 1,
-        device_number: 1,
-        serial_number: dev.serial_number,
-        device_status: [0, 0],
-        telegram_counter: counter,
-        scan_counter: (dev.scan_index(due) & 0xFFFF) as u16,
-        time_since_startup_us: dev.clock_us(due),
-        time_of_transmission_us: dev.clock_us(now),
-        digital_inputs: [0, 0],
-        digital_outputs: [0, 0],
-        layer_angle: 0,
-        scan_frequency_centihz: scan.scan_frequency_centihz,
-        measurement_frequency_100hz: measurement_100hz,
-        encoders: Vec::new(),
-        channels_16bit,
-        channels_8bit,
-        position: None,
-        device_name: content.device_name.then(|| LMS111_IDENT.to_owned()),
-        comment: content.comment.then(|| "roadscan emulator".to_owned()),
-        timestamp: content.time.then(|| utc_timestamp(SystemTime::now())),
-        event: None,
-    }
-}
-
-/// The legacy LMS400 frame of one measured scan: mm distances (scaling 1), 8-bit remission.
-fn lms400_scan(dev: &Device, beams: &BeamValues, format: Lms400Format, counter: u16) -> Lms400Scan {
-    Lms400Scan {
-        format,
-        distance_scaling: 1,
-        start_angle_1e4deg: beams.start_angle_1e4deg,
-        angular_step_1e4deg: u16::try_from(beams.step_tenmdeg).unwrap_or(u16::MAX),
-        scan_frequency: lms_state::frequency_hz(&dev.state.scan).round() as u16,
-        remission_scaling: 1,
-        remission_start: 0,
-        remission_end: u16::from(u8::MAX),
-        distances: if format.has_distance() {
-            beams.distance_mm.clone()
-        } else {
-            Vec::new()
-        },
-        remissions: if format.has_remission() {
-            beams.remission.iter().map(|&r| remission_u8(r)).collect()
-        } else {
-            Vec::new()
-        },
-        trailer: Lms400Scan::trailer_with(counter, 0),
-    }
-}
-
-/// Civil UTC date and time of `t` (days-from-epoch conversion after H. Hinnant's
-/// `civil_from_days`, proleptic Gregorian calendar).
-pub fn utc_timestamp(t: SystemTime) -> Timestamp {
-    let since = t.duration_since(SystemTime::UNIX_EPOCH).unwrap_or_default();
-    let secs = since.as_secs();
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    Timestamp {
-        year: year.clamp(0, i64::from(u16::MAX)) as u16,
-        month: month as u8,
-        day: day as u8,
-        hour: (rem / 3600) as u8,
-        minute: (rem % 3600 / 60) as u8,
-        second: (rem % 60) as u8,
-        microsecond: since.subsec_micros(),
-    }
 }
 
 #[cfg(test)]

@@ -8,8 +8,11 @@ use crate::sensors::lms::command::{
     AUTHORIZED_CLIENT_HASH, LEVEL_AUTHORIZED_CLIENT, LEVEL_SERVICE, SERVICE_HASH,
 };
 use crate::sensors::lms::framing::{encode_frame, FrameDecoder};
+use crate::sensors::lms::lms400::Lms400Scan;
 use crate::sim::config::ScannerModel;
+use crate::sim::lms_telegrams::utc_timestamp;
 use crate::sim::scene::FlatRoad;
+use std::time::SystemTime;
 
 fn lms(model: ScannerModel) -> (Arc<EmulatedLms>, Instant) {
     let boot = Instant::now();

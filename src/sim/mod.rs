@@ -3,6 +3,7 @@
 pub mod config;
 pub mod lms_device;
 pub mod lms_state;
+pub mod lms_telegrams;
 pub mod noise;
 pub mod pacing;
 pub mod raycast;
