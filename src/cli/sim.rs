@@ -107,6 +107,7 @@ async fn serve(config: SimConfig) -> anyhow::Result<()> {
     for server in servers {
         server.shutdown().await;
     }
+    info!("emulator stopped");
     Ok(())
 }
 

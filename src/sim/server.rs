@@ -81,6 +81,7 @@ async fn accept_loop(
     }
     drop(listener);
     sessions.shutdown().await;
+    debug!(model = device.model_name(), "emulated scanner stopped");
 }
 
 /// One connection: answers requests and streams scans until the peer leaves or we stop.
