@@ -8,7 +8,7 @@ use roadscan::sensors::lms::client::{
     check_settings, device_state_meaning, ClientOptions, DeviceConfig, LmsClient, ScanStream,
     StreamStats,
 };
-use roadscan::sensors::lms::device::Model;
+use roadscan::sensors::lms::device::{Model, ScanSettings};
 use roadscan::sensors::lms::framing::Dialect;
 use serde_json::json;
 use tokio::time::Instant;
@@ -78,6 +78,12 @@ enum Verb {
         /// One JSON object per second and a final summary object.
         #[arg(long)]
         json: bool,
+        /// Configure this scan frequency first (Hz; re-applied after a reconnect).
+        #[arg(long, requires = "resolution")]
+        frequency: Option<f64>,
+        /// Configure this angular resolution first (degrees).
+        #[arg(long, requires = "frequency")]
+        resolution: Option<f64>,
     },
 }
 
@@ -147,7 +153,18 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
             let scan = client.poll_scan().await?;
             say!("{}", scan_json(&scan.scan));
         }
-        Verb::Stream { seconds, json } => stream(&args.addr, options, seconds, json).await?,
+        Verb::Stream {
+            seconds,
+            json,
+            frequency,
+            resolution,
+        } => {
+            let settings = match (frequency, resolution) {
+                (Some(f), Some(r)) => Some(check_settings(options.model, f, r)?),
+                _ => None,
+            };
+            stream(&args.addr, options, settings, seconds, json).await?
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -160,10 +177,11 @@ fn print_config(config: &DeviceConfig) -> anyhow::Result<()> {
 async fn stream(
     addr: &str,
     options: ClientOptions,
+    settings: Option<ScanSettings>,
     seconds: u64,
     json_out: bool,
 ) -> anyhow::Result<()> {
-    let mut stream = ScanStream::open(addr, options).await?;
+    let mut stream = ScanStream::open_with(addr, options, settings).await?;
     let start = Instant::now();
     let end = start + Duration::from_secs(seconds);
     let mut second = 1u64;

@@ -10,6 +10,7 @@ use crate::sensors::lms::command::{
 use crate::sensors::lms::framing::{encode_frame, FrameDecoder};
 use crate::sensors::lms::lms400::Lms400Scan;
 use crate::sim::config::ScannerModel;
+use crate::sim::lms_state::remission_u8;
 use crate::sim::lms_telegrams::utc_timestamp;
 use crate::sim::scene::FlatRoad;
 use std::time::SystemTime;
@@ -318,4 +319,44 @@ fn utc_timestamp_of_a_known_instant() {
         (2021, 3, 2, 12, 34, 56)
     );
     assert_eq!(ts.microsecond, 789_000);
+}
+
+#[test]
+fn remission_when_enabled_is_high_on_painted_lines_and_low_on_asphalt() {
+    let (lms, boot) = lms(ScannerModel::Lms111);
+    let mut s = lms.open_session();
+    login(&mut s, boot);
+    let with_rssi = crate::sensors::lms::config::ScanDataConfig {
+        remission: true,
+        ..Default::default()
+    };
+    assert_eq!(
+        request(
+            &mut s,
+            Dialect::ColaB,
+            &Request::WriteScanDataConfig(with_rssi),
+            boot
+        ),
+        [Reply::ScanDataConfigWritten]
+    );
+    let [Reply::Scan { scan, .. }] = &request(&mut s, Dialect::ColaB, &Request::PollScan, boot)[..]
+    else {
+        panic!("no scan")
+    };
+    let rssi = scan.channel_8bit(b"RSSI1").expect("RSSI1 8-bit channel");
+    let dist = scan.channel_16bit(b"DIST1").unwrap();
+    assert_eq!(rssi.values.len(), dist.values.len());
+    // Scanner at y = 0, 2.3 m up; the centre line (y = 0) is straight down, outside the
+    // −45…225° field. The edge line at y = −3.5 m is seen at atan2(−2.3, −3.5) = 213.3°,
+    // the asphalt at y = −2.5 m at 222.6°, beams 517 and 535 at 0.5°.
+    let road = FlatRoad::default();
+    let beam = |y: f64| ((-2.3f64).atan2(y).to_degrees().rem_euclid(360.0) + 45.0) / 0.5;
+    let line_beam = beam(-road.lane_width_m).round() as usize;
+    let asphalt_beam = beam(-2.5).round() as usize;
+    assert_eq!(rssi.values[line_beam], remission_u8(road.line_remission));
+    assert_eq!(
+        rssi.values[asphalt_beam],
+        remission_u8(road.asphalt_remission)
+    );
+    assert!(rssi.values[line_beam] > 5 * rssi.values[asphalt_beam]);
 }
