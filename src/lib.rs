@@ -3,5 +3,6 @@
 //! Sensors (SICK LMS111/LMS400, GPS, IMU, odometer), their emulator, the recorder and the
 //! console live here; heavy office analyses live in the `roadscan-workbench` package.
 
+pub mod capture;
 pub mod sensors;
 pub mod sim;
