@@ -172,7 +172,7 @@ fn read_pcapng(bytes: &[u8]) -> Result<Vec<Packet<'_>>, PcapngError> {
         let total = order
             .u32(bytes, off + 4)
             .ok_or_else(|| bad(off, "truncated"))? as usize;
-        if total < 12 || total % 4 != 0 || total > bytes.len() - off {
+        if total < 12 || !total.is_multiple_of(4) || total > bytes.len() - off {
             return Err(bad(
                 off,
                 format!(
