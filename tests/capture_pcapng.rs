@@ -79,9 +79,7 @@ fn simple_packet_blocks_and_classic_pcap() {
 
     // Classic pcap, little-endian µs: 24-byte header, 16-byte record header.
     let mut pcap = Vec::new();
-    for v in [0xA1B2_C3D4u32] {
-        pcap.extend_from_slice(&v.to_le_bytes());
-    }
+    pcap.extend_from_slice(&0xA1B2_C3D4u32.to_le_bytes());
     pcap.extend_from_slice(&2u16.to_le_bytes());
     pcap.extend_from_slice(&4u16.to_le_bytes());
     for v in [0u32, 0, 65535, 101] {
