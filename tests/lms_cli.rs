@@ -9,7 +9,14 @@ const RS: &str = env!("CARGO_BIN_EXE_roadscan");
 /// `roadscan sim` on free ports; returns the process and the printed LMS111/LMS400 addresses.
 fn start_sim() -> (Child, String, String) {
     let mut child = Command::new(RS)
-        .args(["sim", "--lms111", "127.0.0.1:0", "--lms400", "127.0.0.1:0", "--no-noise"])
+        .args([
+            "sim",
+            "--lms111",
+            "127.0.0.1:0",
+            "--lms400",
+            "127.0.0.1:0",
+            "--no-noise",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -41,7 +48,14 @@ fn sim_and_lms_verbs_configure_scan_refuse_and_stream() {
     assert!(ok, "{err}");
     assert!(out.contains("LMS111"), "{out}");
 
-    let (ok, out, err) = lms(&[&lms111, "config", "--frequency", "25", "--resolution", "0.25"]);
+    let (ok, out, err) = lms(&[
+        &lms111,
+        "config",
+        "--frequency",
+        "25",
+        "--resolution",
+        "0.25",
+    ]);
     assert!(ok, "{err}");
     assert!(out.contains("sAN mLMPsetscancfg 0"), "{out}");
     assert!(out.contains("25 Hz, 0.25°"), "{out}");
@@ -56,13 +70,32 @@ fn sim_and_lms_verbs_configure_scan_refuse_and_stream() {
     // Noise off: beam 540 looks straight up at the ceiling, 5 m − 2.3 m.
     assert_eq!(values[540], 2700);
 
-    let (ok, _, err) = lms(&[&lms111, "config", "--frequency", "50", "--resolution", "0.25"]);
+    let (ok, _, err) = lms(&[
+        &lms111,
+        "config",
+        "--frequency",
+        "50",
+        "--resolution",
+        "0.25",
+    ]);
     assert!(!ok, "50 Hz/0.25° accepted");
-    assert!(err.contains("50 Hz/0.25°") && err.contains("25 Hz/0.25° and 50 Hz/0.5°"), "{err}");
+    assert!(
+        err.contains("50 Hz/0.25°") && err.contains("25 Hz/0.25° and 50 Hz/0.5°"),
+        "{err}"
+    );
 
     let (ok, out, err) = lms(&[
-        &lms400, "--model", "lms400", "stream", "--seconds", "1", "--json", "--frequency", "200",
-        "--resolution", "0.5",
+        &lms400,
+        "--model",
+        "lms400",
+        "stream",
+        "--seconds",
+        "1",
+        "--json",
+        "--frequency",
+        "200",
+        "--resolution",
+        "0.5",
     ]);
     assert!(ok, "{err}");
     let summary: serde_json::Value = serde_json::from_str(out.lines().last().unwrap()).unwrap();
