@@ -60,9 +60,29 @@ fn sim_and_lms_verbs_configure_scan_refuse_and_stream() {
     assert!(out.contains("sAN mLMPsetscancfg 0"), "{out}");
     assert!(out.contains("25 Hz, 0.25°"), "{out}");
 
-    let (ok, out, err) = lms(&[&lms111, "scan"]);
+    let raw = std::env::temp_dir().join(format!("roadscan-lms-cli-{}.bin", std::process::id()));
+    let (ok, out, err) = lms(&[&lms111, "scan", "--raw", raw.to_str().unwrap()]);
     assert!(ok, "{err}");
     let scan: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // `roadscan decode` of the saved frame prints the same telegram.
+    let decoded = Command::new(RS).arg("decode").arg(&raw).output().unwrap();
+    let _ = std::fs::remove_file(&raw);
+    assert!(
+        decoded.status.success(),
+        "{}",
+        String::from_utf8_lossy(&decoded.stderr)
+    );
+    let first = String::from_utf8(decoded.stdout).unwrap();
+    let first: serde_json::Value = serde_json::from_str(first.lines().next().unwrap()).unwrap();
+    for key in [
+        "type",
+        "telegram_counter",
+        "scan_counter",
+        "time_since_startup_us",
+        "channels",
+    ] {
+        assert_eq!(scan[key], first[key], "{key}");
+    }
     assert_eq!(scan["type"], "LMDscandata");
     assert_eq!(scan["channels"][0]["name"], "DIST1");
     let values = scan["channels"][0]["values"].as_array().unwrap();

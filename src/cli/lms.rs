@@ -9,7 +9,7 @@ use roadscan::sensors::lms::client::{
     StreamStats,
 };
 use roadscan::sensors::lms::device::{Model, ScanSettings};
-use roadscan::sensors::lms::framing::Dialect;
+use roadscan::sensors::lms::framing::{encode_frame, Dialect};
 use serde_json::json;
 use tokio::time::Instant;
 
@@ -69,7 +69,11 @@ enum Verb {
         save: bool,
     },
     /// One scan as JSON on stdout.
-    Scan,
+    Scan {
+        /// Also save the scan's frame, byte for byte, to this file (`roadscan decode` reads it).
+        #[arg(long, value_name = "PATH")]
+        raw: Option<std::path::PathBuf>,
+    },
     /// Stream scans and report rate, received and lost telegrams.
     Stream {
         /// How long to stream, s.
@@ -148,9 +152,14 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
             print_config(&applied.read_back)?;
         }
         Verb::Config { .. } => anyhow::bail!("give --frequency and --resolution together"),
-        Verb::Scan => {
+        Verb::Scan { raw } => {
             let mut client = LmsClient::connect(&args.addr, options).await?;
             let scan = client.poll_scan().await?;
+            if let Some(path) = raw {
+                let bytes = encode_frame(scan.frame.dialect, &scan.frame.payload);
+                std::fs::write(&path, bytes)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
             say!("{}", scan_json(&scan.scan));
         }
         Verb::Stream {
