@@ -277,3 +277,95 @@ async fn requests_are_answered_while_scans_stream_and_no_scan_is_lost() {
     assert_eq!(client.link().unexpected_frames, 0);
     server.shutdown().await;
 }
+
+/// A fake LMS111 that answers the stream start and then sends scans with `counters`.
+async fn fake_device_sending(counters: Vec<u16>) -> SocketAddr {
+    use roadscan::sensors::lms::{encode_frame, FrameDecoder, ScanData, ScanSource};
+    use tokio::io::{AsyncReadExt, AsyncWriteExt};
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    tokio::spawn(async move {
+        let (mut sock, _) = listener.accept().await.unwrap();
+        let mut dec = FrameDecoder::new();
+        let mut buf = vec![0; 4096];
+        loop {
+            let n = sock.read(&mut buf).await.unwrap();
+            if n == 0 {
+                return;
+            }
+            dec.push(&buf[..n]);
+            while let Some(frame) = dec.next_frame() {
+                let answer = match Request::decode(&frame.payload, Dialect::ColaB).unwrap() {
+                    Request::SetAccessMode { .. } => Reply::AccessMode { granted: true },
+                    Request::StartMeasurement => Reply::MeasurementStarted { status: 0 },
+                    Request::Run => Reply::Run { ok: true },
+                    Request::SubscribeScanData { enabled } => {
+                        Reply::ScanDataSubscription { enabled }
+                    }
+                    other => panic!("unexpected {other:?}"),
+                };
+                let subscribed = matches!(answer, Reply::ScanDataSubscription { enabled: true });
+                sock.write_all(&encode_frame(
+                    Dialect::ColaB,
+                    &answer.encode(Dialect::ColaB),
+                ))
+                .await
+                .unwrap();
+                if subscribed {
+                    for &c in &counters {
+                        let scan = ScanData {
+                            telegram_counter: c,
+                            scan_frequency_centihz: 5000,
+                            ..Default::default()
+                        };
+                        let payload = scan.encode(Dialect::ColaB, ScanSource::Stream);
+                        sock.write_all(&encode_frame(Dialect::ColaB, &payload))
+                            .await
+                            .unwrap();
+                    }
+                }
+            }
+        }
+    });
+    addr
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn lost_telegrams_are_counted_across_the_u16_wrap() {
+    // 65535 missing before 0, 2 and 3 missing before 4: three lost.
+    let addr = fake_device_sending(vec![65533, 65534, 0, 1, 4]).await;
+    let mut stream = ScanStream::open(&addr.to_string(), options(Model::Lms111, Dialect::ColaB))
+        .await
+        .unwrap();
+    for _ in 0..5 {
+        stream.next().await.unwrap();
+    }
+    let stats = stream.stats();
+    assert_eq!(
+        (stats.received, stats.lost, stats.reconnects),
+        (5, 3, 0),
+        "{stats:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_silent_device_times_out_naming_the_command() {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap().to_string();
+    // Accepts and reads, never answers.
+    tokio::spawn(async move {
+        let (mut sock, _) = listener.accept().await.unwrap();
+        let mut sink = Vec::new();
+        let _ = tokio::io::AsyncReadExt::read_to_end(&mut sock, &mut sink).await;
+    });
+    let mut opts = options(Model::Lms111, Dialect::ColaB);
+    opts.answer_timeout = Duration::from_millis(200);
+    let mut client = LmsClient::connect(&addr, opts).await.unwrap();
+    let started = Instant::now();
+    let err = client.identity().await.unwrap_err();
+    assert!(started.elapsed() >= Duration::from_millis(200));
+    assert!(
+        matches!(&err, ClientError::Timeout { command, timeout_ms: 200 } if command == "sRN DeviceIdent"),
+        "{err}"
+    );
+}
