@@ -360,3 +360,21 @@ fn remission_when_enabled_is_high_on_painted_lines_and_low_on_asphalt() {
     );
     assert!(rssi.values[line_beam] > 5 * rssi.values[asphalt_beam]);
 }
+
+#[test]
+fn device_status_is_01_for_the_first_7_scans_after_a_configuration() {
+    let (lms, boot) = lms(ScannerModel::Lms111);
+    let mut s = lms.open_session();
+    request(&mut s, Dialect::ColaB, &Request::SubscribeScanData { enabled: true }, boot);
+    let sent = run_for(&mut s, boot, Duration::from_millis(200));
+    let status: Vec<[u8; 2]> = sent
+        .iter()
+        .map(|(d, p)| match Reply::decode(p, *d).unwrap() {
+            Reply::Scan { scan, .. } => scan.device_status,
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    assert_eq!(status.len(), 10);
+    assert!(status[..7].iter().all(|s| *s == [1, 0]), "{status:?}");
+    assert!(status[7..].iter().all(|s| *s == [0, 0]), "{status:?}");
+}

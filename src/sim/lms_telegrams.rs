@@ -8,6 +8,12 @@ use super::lms_state::{self, remission_u16, remission_u8, BeamValues, Device};
 use crate::sensors::lms::lms400::{Lms400Format, Lms400Scan};
 use crate::sensors::lms::scandata::{Channel, ScanData, Timestamp};
 
+/// The real LMS111 reports `device_status` `01 00` for its first 7 scans of a measurement,
+/// then `00 00` (reference §10, capture); the emulator counts from the last configuration.
+const SETTLING_SCANS: u64 = 7;
+const STATUS_SETTLING: [u8; 2] = [1, 0];
+const STATUS_OK: [u8; 2] = [0, 0];
+
 /// Angular units per full turn: 360° in 1/10000° (reference §3).
 const TURN_1E4DEG: f64 = 3_600_000.0;
 
@@ -54,7 +60,11 @@ pub fn lmd_scan(
         version: 1,
         device_number: 1,
         serial_number: dev.serial_number,
-        device_status: [0, 0],
+        device_status: if dev.scan_index(due) < SETTLING_SCANS {
+            STATUS_SETTLING
+        } else {
+            STATUS_OK
+        },
         telegram_counter: counter,
         scan_counter: (dev.scan_index(due) & 0xFFFF) as u16,
         time_since_startup_us: dev.clock_us(due),
