@@ -365,7 +365,12 @@ fn remission_when_enabled_is_high_on_painted_lines_and_low_on_asphalt() {
 fn device_status_is_01_for_the_first_7_scans_after_a_configuration() {
     let (lms, boot) = lms(ScannerModel::Lms111);
     let mut s = lms.open_session();
-    request(&mut s, Dialect::ColaB, &Request::SubscribeScanData { enabled: true }, boot);
+    request(
+        &mut s,
+        Dialect::ColaB,
+        &Request::SubscribeScanData { enabled: true },
+        boot,
+    );
     let sent = run_for(&mut s, boot, Duration::from_millis(200));
     let status: Vec<[u8; 2]> = sent
         .iter()
