@@ -30,7 +30,7 @@ use crate::sensors::lms::device::{validate, Model, SettingsError, LMS111_PAIRS};
 use crate::sensors::lms::framing::{encode_frame_into, Dialect, Frame};
 use crate::sensors::lms::header::{HeaderError, Kind};
 use crate::sensors::lms::lms400::Lms400Format;
-use crate::sensors::lms::scandata::ScanSource;
+use crate::sensors::lms::scandata::{ScanSource, ANGLE_UNITS_PER_DEG, SCAN_FREQUENCY_UNITS_PER_HZ};
 use crate::sensors::lms::sopas_error::SopasError;
 use crate::sensors::lms::telegram::{DeviceState as StateCode, Reply, ScanConfigStatus};
 
@@ -310,11 +310,15 @@ impl Session {
                 span_deg,
             } => {
                 let cfg = ScanConfig {
-                    scan_frequency_centihz: (frequency_hz * 100.0).round().max(0.0) as u32,
+                    scan_frequency_centihz: (frequency_hz * SCAN_FREQUENCY_UNITS_PER_HZ)
+                        .round()
+                        .max(0.0) as u32,
                     sectors: 1,
-                    angular_step_1e4deg: (angular_step_deg * 10_000.0).round().max(0.0) as u32,
-                    start_angle_1e4deg: (start_angle_deg * 10_000.0).round() as i32,
-                    stop_angle_1e4deg: ((start_angle_deg + span_deg) * 10_000.0).round() as i32,
+                    angular_step_1e4deg: (angular_step_deg * ANGLE_UNITS_PER_DEG).round().max(0.0)
+                        as u32,
+                    start_angle_1e4deg: (start_angle_deg * ANGLE_UNITS_PER_DEG).round() as i32,
+                    stop_angle_1e4deg: ((start_angle_deg + span_deg) * ANGLE_UNITS_PER_DEG).round()
+                        as i32,
                 };
                 let status = scan_config_status(model, &cfg);
                 if status == ScanConfigStatus::Ok {
@@ -378,7 +382,7 @@ impl Session {
             (_, false) => self.pacer = None,
             (Some((_, f)), true) if *f == centihz => {}
             (_, true) => {
-                let hz = f64::from(centihz) / lms_state::CENTIHZ_PER_HZ;
+                let hz = f64::from(centihz) / SCAN_FREQUENCY_UNITS_PER_HZ;
                 self.pacer = Some((Pacer::new(now, hz), centihz));
             }
         }
@@ -481,12 +485,12 @@ fn is_lms400_only(request: &Request) -> bool {
 
 /// The `mLMPsetscancfg` status the model gives these settings (reference §4, §7).
 pub fn scan_config_status(model: Model, cfg: &ScanConfig) -> ScanConfigStatus {
-    let freq_hz = f64::from(cfg.scan_frequency_centihz) / lms_state::CENTIHZ_PER_HZ;
-    let step_deg = f64::from(cfg.angular_step_1e4deg) / lms_state::TENTHOUSANDTHS_PER_DEG;
+    let freq_hz = f64::from(cfg.scan_frequency_centihz) / SCAN_FREQUENCY_UNITS_PER_HZ;
+    let step_deg = f64::from(cfg.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG;
     let (field_start, field_stop) = model.field_deg();
     let (start, stop) = (
-        f64::from(cfg.start_angle_1e4deg) / lms_state::TENTHOUSANDTHS_PER_DEG,
-        f64::from(cfg.stop_angle_1e4deg) / lms_state::TENTHOUSANDTHS_PER_DEG,
+        f64::from(cfg.start_angle_1e4deg) / ANGLE_UNITS_PER_DEG,
+        f64::from(cfg.stop_angle_1e4deg) / ANGLE_UNITS_PER_DEG,
     );
     match validate(model, freq_hz, step_deg) {
         Ok(_) if start < field_start || stop > field_stop || start >= stop || cfg.sectors != 1 => {

@@ -14,13 +14,9 @@ use crate::sensors::lms::command::{
 };
 use crate::sensors::lms::config::{OutputRange, ScanConfig, ScanDataConfig};
 use crate::sensors::lms::device::Model;
+use crate::sensors::lms::scandata::{ANGLE_UNITS_PER_DEG, SCAN_FREQUENCY_UNITS_PER_HZ};
 
-/// Angles on the wire are in 1/10000° (reference §3, §4).
-pub const TENTHOUSANDTHS_PER_DEG: f64 = 10_000.0;
-/// Frequencies on the wire (LMS1xx) are in 1/100 Hz (reference §3, §4).
-pub const CENTIHZ_PER_HZ: f64 = 100.0;
-
-/// LMS111 working range, m: 0.5 m … 20 m (operating instructions LMS1xx 8012471, tech. data).
+/// LMS111 working range, m: 0.5 m … 20 m (LMS111-10100 datasheet, operating range).
 pub const LMS111_RANGE: WorkingRange = WorkingRange {
     min_m: 0.5,
     max_m: 20.0,
@@ -56,7 +52,7 @@ pub const LMS400_DEFAULT_SCAN: ScanConfig = ScanConfig {
 
 /// Scan frequency in Hz of a configuration.
 pub fn frequency_hz(scan: &ScanConfig) -> f64 {
-    f64::from(scan.scan_frequency_centihz) / CENTIHZ_PER_HZ
+    f64::from(scan.scan_frequency_centihz) / SCAN_FREQUENCY_UNITS_PER_HZ
 }
 
 /// The output window that sends the whole field of `scan`.
@@ -222,8 +218,8 @@ impl Device {
         let samples = raycast::scan(
             &self.scene,
             &self.mount,
-            f64::from(start) / TENTHOUSANDTHS_PER_DEG,
-            f64::from(step) / TENTHOUSANDTHS_PER_DEG,
+            f64::from(start) / ANGLE_UNITS_PER_DEG,
+            f64::from(step) / ANGLE_UNITS_PER_DEG,
             count,
             self.working_range(),
             &mut self.state.noise,

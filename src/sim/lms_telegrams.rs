@@ -6,7 +6,9 @@ use std::time::{Instant, SystemTime};
 use super::lms_device::LMS111_IDENT;
 use super::lms_state::{self, remission_u16, remission_u8, BeamValues, Device};
 use crate::sensors::lms::lms400::{Lms400Format, Lms400Scan};
-use crate::sensors::lms::scandata::{Channel, ScanData, Timestamp};
+use crate::sensors::lms::scandata::{
+    Channel, ScanData, Timestamp, MEASUREMENT_FREQUENCY_HZ_PER_UNIT,
+};
 
 /// The real LMS111 reports `device_status` `01 00` for its first 7 scans of a measurement,
 /// then `00 00` (reference §10, capture); the emulator counts from the last configuration.
@@ -55,7 +57,9 @@ pub fn lmd_scan(
     // Measurement frequency = beams per second over a full turn, in units of 100 Hz [§3]:
     // 50 Hz at 0.5° → 36 kHz → 360.
     let beams_per_turn = TURN_1E4DEG / f64::from(scan.angular_step_1e4deg.max(1));
-    let measurement_100hz = (lms_state::frequency_hz(scan) * beams_per_turn / 100.0).round() as u32;
+    let measurement_100hz = (lms_state::frequency_hz(scan) * beams_per_turn
+        / MEASUREMENT_FREQUENCY_HZ_PER_UNIT)
+        .round() as u32;
     ScanData {
         version: 1,
         device_number: 1,

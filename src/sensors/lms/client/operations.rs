@@ -13,10 +13,9 @@ use crate::sensors::lms::command::Request;
 use crate::sensors::lms::config::{OutputRange, ScanConfig, ScanDataConfig};
 use crate::sensors::lms::device::{Model, ScanSettings};
 use crate::sensors::lms::lms400::Lms400Format;
+use crate::sensors::lms::scandata::{ANGLE_UNITS_PER_DEG, SCAN_FREQUENCY_UNITS_PER_HZ};
 use crate::sensors::lms::telegram::{DeviceState, Reply, ScanConfigStatus};
 
-/// Angular units per degree on the wire (reference §3).
-const UNITS_PER_DEG: f64 = 10_000.0;
 /// The LMS400 receives its resolution with two decimals (`%+.2f`, reference §8), so a read
 /// back may differ from the request by up to half of 0.01°.
 const LMS400_STEP_TOLERANCE_DEG: f64 = 0.005 + 1e-9;
@@ -57,8 +56,8 @@ impl DeviceConfig {
     pub fn frequency_and_step(&self) -> Option<(f64, f64)> {
         if let Some(s) = &self.scan {
             return Some((
-                f64::from(s.scan_frequency_centihz) / 100.0,
-                f64::from(s.angular_step_1e4deg) / UNITS_PER_DEG,
+                f64::from(s.scan_frequency_centihz) / SCAN_FREQUENCY_UNITS_PER_HZ,
+                f64::from(s.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG,
             ));
         }
         self.lms400_frame
@@ -67,7 +66,7 @@ impl DeviceConfig {
 }
 
 fn deg(units: i32) -> f64 {
-    f64::from(units) / UNITS_PER_DEG
+    f64::from(units) / ANGLE_UNITS_PER_DEG
 }
 
 impl fmt::Display for DeviceConfig {
@@ -77,8 +76,8 @@ impl fmt::Display for DeviceConfig {
             writeln!(
                 f,
                 "scan:         {} Hz, {}°, {}° … {}° ({} sector)",
-                f64::from(s.scan_frequency_centihz) / 100.0,
-                f64::from(s.angular_step_1e4deg) / UNITS_PER_DEG,
+                f64::from(s.scan_frequency_centihz) / SCAN_FREQUENCY_UNITS_PER_HZ,
+                f64::from(s.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG,
                 deg(s.start_angle_1e4deg),
                 deg(s.stop_angle_1e4deg),
                 s.sectors
@@ -90,7 +89,7 @@ impl fmt::Display for DeviceConfig {
                 "output range: {}° … {}° at {}°",
                 deg(o.start_angle_1e4deg),
                 deg(o.stop_angle_1e4deg),
-                f64::from(o.angular_step_1e4deg) / UNITS_PER_DEG
+                f64::from(o.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG
             )?;
         }
         if let Some(c) = &self.content {
@@ -232,7 +231,7 @@ impl LmsClient {
                     config.lms400_frame = Some(Lms400Geometry {
                         scan_frequency_hz: f64::from(s.scan_frequency),
                         start_angle_deg: deg(s.start_angle_1e4deg),
-                        angular_step_deg: f64::from(s.angular_step_1e4deg) / UNITS_PER_DEG,
+                        angular_step_deg: f64::from(s.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG,
                         points: s.len(),
                     });
                 }
@@ -270,8 +269,8 @@ impl LmsClient {
                 }
                 format!(
                     "sAN mLMPsetscancfg 0 (ok): {} Hz, {}°, {}° … {}°",
-                    f64::from(config.scan_frequency_centihz) / 100.0,
-                    f64::from(config.angular_step_1e4deg) / UNITS_PER_DEG,
+                    f64::from(config.scan_frequency_centihz) / SCAN_FREQUENCY_UNITS_PER_HZ,
+                    f64::from(config.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG,
                     deg(config.start_angle_1e4deg),
                     deg(config.stop_angle_1e4deg)
                 )
@@ -290,8 +289,8 @@ impl LmsClient {
                 }
                 format!(
                     "sAN mSCsetscanconfig 0 (ok): {} Hz, {}°, quality {quality}",
-                    f64::from(frequency) / 100.0,
-                    f64::from(resolution) / UNITS_PER_DEG
+                    f64::from(frequency) / SCAN_FREQUENCY_UNITS_PER_HZ,
+                    f64::from(resolution) / ANGLE_UNITS_PER_DEG
                 )
             }
             other => return Err(Self::unexpected(&request, &other)),
