@@ -296,3 +296,56 @@ impl Reassembler {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::net::Ipv4Addr;
+
+    fn seg(seq: u32, syn: bool, payload: &[u8]) -> Segment<'_> {
+        Segment {
+            src: (IpAddr::V4(Ipv4Addr::new(192, 168, 0, 1)), 2111),
+            dst: (IpAddr::V4(Ipv4Addr::new(192, 168, 0, 100)), 40000),
+            seq,
+            syn,
+            payload,
+            timestamp_ns: None,
+        }
+    }
+
+    #[test]
+    fn orders_by_sequence_across_the_wrap() {
+        let mut r = Reassembler::new();
+        let isn = u32::MAX - 2;
+        r.add(&seg(isn, true, b""));
+        // Data starts at isn + 1 = MAX - 1 and wraps after two bytes.
+        r.add(&seg(0, false, b"cd"));
+        r.add(&seg(u32::MAX - 1, false, b"ab"));
+        r.add(&seg(u32::MAX - 1, false, b"abc")); // retransmission, longer
+        r.add(&seg(2, false, b"ef"));
+        let s = &r.finish()[0];
+        assert_eq!(s.bytes, b"abcdef");
+        assert_eq!(s.stats.duplicate_bytes, 2 + 1);
+        assert_eq!(s.stats.gaps, 0);
+        assert_eq!(s.stats.segments, 5);
+    }
+
+    #[test]
+    fn ipv4_fragments_and_non_tcp_are_skipped() {
+        let mut ip = vec![0x45, 0, 0, 40, 0, 0, 0x20, 0, 64, 6, 0, 0];
+        ip.extend_from_slice(&[10, 0, 0, 1, 10, 0, 0, 2]);
+        ip.resize(40, 0);
+        let p = Packet {
+            link_type: link_type::RAW,
+            timestamp_ns: None,
+            data: &ip,
+            file_offset: 0,
+        };
+        assert_eq!(parse_segment(&p), Err(Skip::Fragment));
+        let mut udp = ip.clone();
+        udp[6] = 0;
+        udp[9] = 17;
+        let p = Packet { data: &udp, ..p };
+        assert_eq!(parse_segment(&p), Err(Skip::NotTcp));
+    }
+}

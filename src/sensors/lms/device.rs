@@ -20,6 +20,7 @@ use thiserror::Error;
 
 use super::command::Request;
 use super::config::ScanConfig;
+use super::telegram::ScanConfigStatus;
 
 /// Tolerance when comparing requested with table values (Hz and degrees).
 const MATCH_TOLERANCE: f64 = 1e-6;
@@ -114,6 +115,38 @@ pub enum SettingsError {
     },
     #[error("{what} must be a finite positive number, got {value}")]
     NotPositive { what: &'static str, value: f64 },
+    #[error("{model} field {start_deg}°…{stop_deg}° is outside {min_deg}°…{max_deg}° (or empty)")]
+    Field {
+        model: Model,
+        start_deg: f64,
+        stop_deg: f64,
+        min_deg: f64,
+        max_deg: f64,
+    },
+}
+
+impl SettingsError {
+    /// The `mLMPsetscancfg` status a device answers for this refusal [reference §4]:
+    /// 1 frequency, 2 resolution, 3 both, 4 scan area, 5 other.
+    pub fn scan_config_status(&self) -> ScanConfigStatus {
+        let close = |a: f64, b: f64| (a - b).abs() < MATCH_TOLERANCE;
+        match self {
+            SettingsError::Lms111Pair { freq_hz, step_deg } => {
+                let freq_known = LMS111_PAIRS.iter().any(|(f, _)| close(*f, *freq_hz));
+                let step_known = LMS111_PAIRS.iter().any(|(_, r)| close(*r, *step_deg));
+                match (freq_known, step_known) {
+                    (true, _) => ScanConfigStatus::ResolutionError,
+                    (false, true) => ScanConfigStatus::FrequencyError,
+                    (false, false) => ScanConfigStatus::FrequencyAndResolutionError,
+                }
+            }
+            SettingsError::Lms400Frequency { .. } => ScanConfigStatus::FrequencyError,
+            SettingsError::Lms400Step { .. } => ScanConfigStatus::ResolutionError,
+            SettingsError::Lms400Rate { .. } => ScanConfigStatus::FrequencyAndResolutionError,
+            SettingsError::Field { .. } => ScanConfigStatus::ScanAreaError,
+            SettingsError::NotPositive { .. } => ScanConfigStatus::OtherError,
+        }
+    }
 }
 
 fn settings(model: Model, f: f64, r: f64) -> ScanSettings {
@@ -167,6 +200,47 @@ pub fn validate(model: Model, freq_hz: f64, step_deg: f64) -> Result<ScanSetting
             Ok(settings(model, freq_hz, step_deg))
         }
     }
+}
+
+/// As [`validate`], with an output field `start_deg…stop_deg` inside the model's field.
+/// The LMS400 rate cap is still taken over the full 70° field (the mirror sweeps it whatever
+/// part is output), which is the conservative reading of the thesis pairs.
+pub fn validate_with_field(
+    model: Model,
+    freq_hz: f64,
+    step_deg: f64,
+    start_deg: f64,
+    stop_deg: f64,
+) -> Result<ScanSettings, SettingsError> {
+    let mut s = validate(model, freq_hz, step_deg)?;
+    let (min_deg, max_deg) = model.field_deg();
+    let inside = |a: f64| a >= min_deg - MATCH_TOLERANCE && a <= max_deg + MATCH_TOLERANCE;
+    if !(start_deg.is_finite() && stop_deg.is_finite() && inside(start_deg) && inside(stop_deg))
+        || stop_deg <= start_deg
+    {
+        return Err(SettingsError::Field {
+            model,
+            start_deg,
+            stop_deg,
+            min_deg,
+            max_deg,
+        });
+    }
+    s.start_angle_deg = start_deg;
+    s.stop_angle_deg = stop_deg;
+    Ok(s)
+}
+
+/// Validates the arguments of an `mLMPsetscancfg` request (telegram units) for `model`;
+/// what the emulator does before answering with [`SettingsError::scan_config_status`].
+pub fn validate_scan_config(model: Model, cfg: &ScanConfig) -> Result<ScanSettings, SettingsError> {
+    validate_with_field(
+        model,
+        f64::from(cfg.scan_frequency_centihz) / 100.0,
+        f64::from(cfg.angular_step_1e4deg) / 10_000.0,
+        f64::from(cfg.start_angle_1e4deg) / 10_000.0,
+        f64::from(cfg.stop_angle_1e4deg) / 10_000.0,
+    )
 }
 
 impl ScanSettings {
@@ -253,6 +327,44 @@ mod tests {
             err.to_string(),
             "LMS111 supports 25 Hz/0.25° and 50 Hz/0.5°; 50 Hz/0.25° is not a valid pair"
         );
+    }
+
+    #[test]
+    fn refusals_map_to_device_status_codes() {
+        let status = |m, f, r| validate(m, f, r).unwrap_err().scan_config_status();
+        assert_eq!(
+            status(Model::Lms111, 50.0, 0.25),
+            ScanConfigStatus::ResolutionError
+        );
+        assert_eq!(
+            status(Model::Lms111, 35.0, 0.5),
+            ScanConfigStatus::FrequencyError
+        );
+        assert_eq!(
+            status(Model::Lms111, 35.0, 0.1),
+            ScanConfigStatus::FrequencyAndResolutionError
+        );
+        assert_eq!(
+            status(Model::Lms400, 500.0, 0.1),
+            ScanConfigStatus::FrequencyAndResolutionError
+        );
+        let cfg = ScanConfig {
+            scan_frequency_centihz: 5000,
+            sectors: 1,
+            angular_step_1e4deg: 5000,
+            start_angle_1e4deg: -450000,
+            stop_angle_1e4deg: 2250000,
+        };
+        let s = validate_scan_config(Model::Lms111, &cfg).unwrap();
+        assert_eq!(s.to_scan_config(), cfg);
+        let wide = ScanConfig {
+            stop_angle_1e4deg: 2300000,
+            ..cfg
+        };
+        let err = validate_scan_config(Model::Lms111, &wide).unwrap_err();
+        assert_eq!(err.scan_config_status(), ScanConfigStatus::ScanAreaError);
+        let narrow = validate_with_field(Model::Lms400, 370.0, 0.25, 60.0, 120.0).unwrap();
+        assert_eq!(narrow.points_per_scan(), 241);
     }
 
     #[test]

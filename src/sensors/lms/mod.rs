@@ -30,7 +30,9 @@ pub mod value;
 
 pub use command::{CommandError, Request};
 pub use config::{OutputRange, ScanConfig, ScanDataConfig};
-pub use device::{validate, Model, ScanSettings, SettingsError};
+pub use device::{
+    validate, validate_scan_config, validate_with_field, Model, ScanSettings, SettingsError,
+};
 pub use framing::{
     encode_frame, encode_frame_into, split_frame, xor_checksum, DecoderStats, Dialect, Frame,
     FrameDecoder, FramingError,
