@@ -3,7 +3,7 @@
 use super::super::framing::Dialect;
 use super::ValueError;
 
-/// Reads arguments from the bytes after a header (see [`super::header::Header::args`]).
+/// Reads arguments from the bytes after a header (see [`crate::sensors::lms::header::Header::args`]).
 #[derive(Debug, Clone)]
 pub struct ArgReader<'a> {
     dialect: Dialect,
