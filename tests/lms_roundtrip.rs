@@ -362,7 +362,8 @@ fn reply() -> impl Strategy<Value = Reply> {
             quality: v[3]
         }),
         lms400_scan().prop_map(|s| Reply::Lms400Scan(Box::new(s))),
-        any::<u16>().prop_map(|c| Reply::Error(SopasError::from_code(c))),
+        // Codes 0x20xx would read as the LMS400's ASCII `sFA <hex>` (see `Reply::decode`).
+        (0u16..0x2000).prop_map(|c| Reply::Error(SopasError::from_code(c))),
         (answer_kind, name(), vec(any::<u8>(), 0..40))
             .prop_map(|(kind, name, args)| Reply::Unknown { kind, name, args }),
     ]

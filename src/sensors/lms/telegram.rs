@@ -291,7 +291,17 @@ impl Reply {
             let source = scan.decode_into(payload, dialect)?;
             return Ok(Reply::Scan { source, scan });
         }
-        let mut r = ArgReader::new(dialect_of(h.name, dialect), h.args, h.args_offset);
+        // The LMS400 answers ASCII inside CoLa-B frames, errors too (`sFA 3`, Player
+        // `ReadResult`); a binary code starting with 0x20 would be ≥ 0x2000, which no source lists.
+        let ascii_error = h.kind == Kind::Error
+            && dialect == Dialect::ColaB
+            && matches!(h.args, [b' ', digits @ ..] if !digits.is_empty() && digits.iter().all(u8::is_ascii_hexdigit));
+        let (dialect, args, args_offset) = if ascii_error {
+            (Dialect::ColaA, &h.args[1..], h.args_offset + 1)
+        } else {
+            (dialect_of(h.name, dialect), h.args, h.args_offset)
+        };
+        let mut r = ArgReader::new(dialect, args, args_offset);
         let verr = |source| TelegramError::Value {
             kind: h.kind,
             name: h.name.to_owned(),

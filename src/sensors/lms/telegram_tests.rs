@@ -199,6 +199,14 @@ fn lms400_answers() {
         Reply::Lms400DataRequested { status: 0 }.encode(Dialect::ColaB),
         b"sAN mLRreqdata 00000000"
     );
+    assert_eq!(
+        Reply::decode(b"sFA 3", Dialect::ColaB).unwrap(),
+        Reply::Error(SopasError::UnknownVariable)
+    );
+    assert_eq!(
+        Reply::decode(b"sFA\x00\x0A", Dialect::ColaB).unwrap(),
+        Reply::Error(SopasError::VariableWriteAccessDenied)
+    );
     let set = Reply::decode(b"sAN mSCsetscanconfig 0 1F4 9C4 7", Dialect::ColaB).unwrap();
     assert_eq!(
         set,
