@@ -230,15 +230,14 @@ impl Request {
                 password_hash: r.u32("password_hash").map_err(verr)?,
             },
             (Kind::Write, EIHSTCOLA) => {
-                let offset_value = r.u8("dialect").map_err(verr)?;
-                let d = Dialect::from_eihstcola_value(offset_value).ok_or_else(|| {
-                    CommandError::BadValue {
+                let value = r.u8("dialect").map_err(verr)?;
+                let d =
+                    Dialect::from_eihstcola_value(value).ok_or_else(|| CommandError::BadValue {
                         kind: h.kind,
                         name: h.name.to_owned(),
                         field: "dialect",
-                        value: offset_value.to_string(),
-                    }
-                })?;
+                        value: value.to_string(),
+                    })?;
                 Request::SetHostDialect(d)
             }
             (Kind::Method, SET_SCAN_CFG) => {
