@@ -155,3 +155,42 @@ fn holes_are_counted_and_the_rest_kept() {
     assert_eq!(s.bytes, b"abcdefghijklqrst");
     assert_eq!((s.stats.gaps, s.stats.missing_bytes), (1, 4));
 }
+
+/// A lost segment: the hole is counted and the frame decoder recovers at the next frame.
+#[test]
+fn a_lost_segment_costs_only_the_frames_it_touches() {
+    use roadscan::sensors::lms::FrameDecoder;
+    let bin = read_fixture(LMS111_BIN);
+    let mut reference = FrameDecoder::new();
+    reference.push(&bin);
+    let frames: Vec<_> = reference.frames().collect();
+    let mut w = PcapngWriter::new(false);
+    w.interface(101, None);
+    let (lost_start, lost_end) = (100_000usize, 101_000usize);
+    for (i, chunk) in bin.chunks(1000).enumerate() {
+        if i * 1000 == lost_start {
+            continue;
+        }
+        let t = common::tcp(
+            2112,
+            5000,
+            1 + (i * 1000) as u32,
+            common::TCP_PSH_ACK,
+            chunk,
+        );
+        w.enhanced_packet(0, 0, &common::ipv4(common::SENSOR_V4, common::HOST_V4, &t));
+    }
+    let s = &streams(&w.finish())[0];
+    assert_eq!((s.stats.gaps, s.stats.missing_bytes), (1, 1000));
+    let mut dec = FrameDecoder::new();
+    dec.push(&s.bytes);
+    let got: Vec<_> = dec.frames().collect();
+    let touched = frames
+        .iter()
+        .filter(|f| (f.offset as usize) < lost_end && f.offset as usize + f.frame_len > lost_start)
+        .count();
+    assert!(touched >= 1);
+    // Every untouched frame comes through (one frame straddling the hole may be lost with it).
+    assert_eq!(got.len(), frames.len() - touched);
+    assert!(dec.stats().resyncs >= 1);
+}
