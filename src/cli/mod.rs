@@ -1,6 +1,7 @@
 //! Command-line verbs of the `roadscan` binary; each verb lives in its own file.
 
 mod decode;
+mod demo;
 mod lms;
 mod lms_json;
 mod sim;
@@ -29,6 +30,8 @@ pub enum Command {
     Sim(sim::Args),
     /// Talk to a SICK scanner from the shell: identity, configuration, scans, streaming.
     Lms(lms::Args),
+    /// Emulated survey end to end: emulator + client on loopback, rate and lost telegrams.
+    Demo(demo::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
 }
@@ -54,5 +57,6 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Sim(args) => sim::run(args),
         Command::Lms(args) => lms::run(args),
         Command::Decode(args) => decode::run(args),
+        Command::Demo(args) => demo::run(args),
     }
 }

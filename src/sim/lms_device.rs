@@ -26,7 +26,7 @@ use super::pacing::{Pacer, Tick};
 use super::scene::Scene;
 use crate::sensors::lms::command::{CommandError, Request};
 use crate::sensors::lms::config::ScanConfig;
-use crate::sensors::lms::device::{validate, Model, SettingsError, LMS111_PAIRS};
+use crate::sensors::lms::device::{validate_scan_config, Model};
 use crate::sensors::lms::framing::{encode_frame_into, Dialect, Frame};
 use crate::sensors::lms::header::{HeaderError, Kind};
 use crate::sensors::lms::lms400::Lms400Format;
@@ -483,36 +483,13 @@ fn is_lms400_only(request: &Request) -> bool {
     )
 }
 
-/// The `mLMPsetscancfg` status the model gives these settings (reference §4, §7).
+/// The `mLMPsetscancfg` status the model gives these settings (reference §4, §7): the
+/// device table's verdict, and one sector only (the LMS111 has no multi-sector mode).
 pub fn scan_config_status(model: Model, cfg: &ScanConfig) -> ScanConfigStatus {
-    let freq_hz = f64::from(cfg.scan_frequency_centihz) / SCAN_FREQUENCY_UNITS_PER_HZ;
-    let step_deg = f64::from(cfg.angular_step_1e4deg) / ANGLE_UNITS_PER_DEG;
-    let (field_start, field_stop) = model.field_deg();
-    let (start, stop) = (
-        f64::from(cfg.start_angle_1e4deg) / ANGLE_UNITS_PER_DEG,
-        f64::from(cfg.stop_angle_1e4deg) / ANGLE_UNITS_PER_DEG,
-    );
-    match validate(model, freq_hz, step_deg) {
-        Ok(_) if start < field_start || stop > field_stop || start >= stop || cfg.sectors != 1 => {
-            ScanConfigStatus::ScanAreaError
-        }
+    match validate_scan_config(model, cfg) {
+        Ok(_) if cfg.sectors != 1 => ScanConfigStatus::ScanAreaError,
         Ok(_) => ScanConfigStatus::Ok,
-        Err(SettingsError::Lms111Pair { .. }) => {
-            let freq_ok = LMS111_PAIRS.iter().any(|(f, _)| (f - freq_hz).abs() < 1e-6);
-            let step_ok = LMS111_PAIRS
-                .iter()
-                .any(|(_, r)| (r - step_deg).abs() < 1e-6);
-            match (freq_ok, step_ok) {
-                (false, false) => ScanConfigStatus::FrequencyAndResolutionError,
-                (false, true) => ScanConfigStatus::FrequencyError,
-                // A valid frequency with the other pair's resolution: the resolution is wrong.
-                (true, _) => ScanConfigStatus::ResolutionError,
-            }
-        }
-        Err(SettingsError::Lms400Frequency { .. }) => ScanConfigStatus::FrequencyError,
-        Err(SettingsError::Lms400Step { .. }) => ScanConfigStatus::ResolutionError,
-        Err(SettingsError::Lms400Rate { .. }) => ScanConfigStatus::FrequencyAndResolutionError,
-        Err(SettingsError::NotPositive { .. }) => ScanConfigStatus::OtherError,
+        Err(err) => err.scan_config_status(),
     }
 }
 
