@@ -5,7 +5,7 @@
 //! and decoding goes on; framing faults are counted in the summary. Exit 0 once the file was
 //! read, non-zero only when it cannot be read (or is a capture file that is malformed).
 
-mod json;
+pub(crate) mod json;
 
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};

@@ -13,7 +13,16 @@ use roadscan::sensors::lms::framing::{encode_frame, Dialect};
 use serde_json::json;
 use tokio::time::Instant;
 
-use super::lms_json::scan_json;
+use super::decode::json;
+use roadscan::sensors::lms::client::Scan;
+
+/// One polled scan in the shape `roadscan decode` prints (`sRA`: a poll answer).
+fn scan_json(scan: &Scan) -> serde_json::Value {
+    serde_json::Value::Object(match scan {
+        Scan::Lmd(s) => json::scan("sRA", s, true),
+        Scan::Lms400(s) => json::lms400_scan(s, true),
+    })
+}
 
 /// `println!` that reports a closed stdout (e.g. `| head`) as an error instead of panicking.
 macro_rules! say {

@@ -3,7 +3,6 @@
 mod decode;
 mod demo;
 mod lms;
-mod lms_json;
 mod sim;
 
 use std::process::ExitCode;
@@ -34,22 +33,6 @@ pub enum Command {
     Demo(demo::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
-}
-
-/// Logs go to stderr through `tracing`, so stdout stays clean for JSON.
-pub fn init_logging(verbose: u8) {
-    let default = match verbose {
-        0 => "warn",
-        1 => "info",
-        2 => "debug",
-        _ => "trace",
-    };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {

@@ -8,7 +8,7 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let cli = cli::Cli::parse();
-    cli::init_logging(cli.verbose);
+    roadscan::logging::init(cli.verbose);
     match cli::run(cli) {
         Ok(code) => code,
         Err(err) => {

@@ -151,7 +151,7 @@ pub fn scan(kind: &str, s: &ScanData, values: bool) -> Map<String, Value> {
     m
 }
 
-fn lms400_scan(s: &Lms400Scan, values: bool) -> Map<String, Value> {
+pub fn lms400_scan(s: &Lms400Scan, values: bool) -> Map<String, Value> {
     let mut m = obj("measurement", "LMS400scan");
     extend(
         &mut m,
@@ -170,10 +170,45 @@ fn lms400_scan(s: &Lms400Scan, values: bool) -> Map<String, Value> {
             "trailer_hex": hex(&s.trailer),
         }),
     );
-    if values {
-        m.insert("distances".into(), json!(s.distances));
-        m.insert("remissions".into(), json!(s.remissions));
+    m.insert("telegram_counter".into(), json!(s.scan_counter()));
+    // The same `channels` shape as an LMDscandata, so one reader serves both scanners:
+    // range mm = raw · distance scaling (reference §8, scaling 1 = mm).
+    let channel = |name: &str, bits: u8, scale: u16, n: usize, data: Value| {
+        let mut c = json!({
+            "name": name, "bits": bits, "scale_factor": f64::from(scale), "scale_offset": 0.0,
+            "start_angle_deg": deg(s.start_angle_1e4deg), "angular_step_deg": deg(s.angular_step_1e4deg),
+            "start_angle_1e4deg": s.start_angle_1e4deg, "angular_step_1e4deg": s.angular_step_1e4deg,
+            "num_values": n,
+        });
+        if values {
+            if let Value::Object(m) = &mut c {
+                m.insert("values".into(), data);
+            }
+        }
+        c
+    };
+    let mut channels = Vec::new();
+    if s.format.has_distance() {
+        let n = s.distances.len();
+        channels.push(channel(
+            "DIST1",
+            16,
+            s.distance_scaling,
+            n,
+            json!(s.distances),
+        ));
     }
+    if s.format.has_remission() {
+        let n = s.remissions.len();
+        channels.push(channel(
+            "RSSI1",
+            8,
+            s.remission_scaling,
+            n,
+            json!(s.remissions),
+        ));
+    }
+    m.insert("channels".into(), Value::Array(channels));
     m
 }
 

@@ -52,22 +52,6 @@ pub struct Planned {
     pub inputs: Vec<PathBuf>,
 }
 
-/// Logs go to stderr through `tracing`, so stdout stays clean for JSON.
-pub fn init_logging(verbose: u8) {
-    let default = match verbose {
-        0 => "warn",
-        1 => "info",
-        2 => "debug",
-        _ => "trace",
-    };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
-}
-
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let verb = match cli.command {
         Command::Iri(args) => return iri::run(args),
