@@ -6,5 +6,6 @@
 pub mod capture;
 pub mod iri;
 pub mod profile;
+pub mod run;
 pub mod sensors;
 pub mod sim;

@@ -19,6 +19,7 @@ use roadscan::sensors::lms::framing::DEFAULT_MAX_PAYLOAD_BYTES;
 use roadscan::sensors::lms::{
     DecoderStats, Dialect, Frame, FrameDecoder, Reply, Request, TelegramError,
 };
+use roadscan::sensors::nav_decode::{decode_nav_to_json_lines, NavFormat};
 
 /// TCP ports on which SICK scanners serve CoLa [reference §1].
 const SICK_PORTS: [u16; 2] = [2111, 2112];
@@ -77,15 +78,23 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
-/// Decoders of the navigation sensors plug in here (another helper builds them).
-fn decode_other(format: Format, _file: &Path) -> anyhow::Result<ExitCode> {
-    let name = match format {
-        Format::Nmea => "nmea",
-        Format::Ubx => "ubx",
-        Format::Mtdata2 => "mtdata2",
-        Format::Auto | Format::Lms => "lms",
+/// NMEA, UBX and MTData2 captures: [`decode_nav_to_json_lines`] prints them.
+fn decode_other(format: Format, file: &Path) -> anyhow::Result<ExitCode> {
+    let nav = match format {
+        Format::Nmea => NavFormat::Nmea,
+        Format::Ubx => NavFormat::Ubx,
+        Format::Mtdata2 => NavFormat::Mtdata2,
+        Format::Auto | Format::Lms => anyhow::bail!("not a navigation format"),
     };
-    anyhow::bail!("format {name} is not built yet")
+    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let stdout = std::io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    let result = decode_nav_to_json_lines(nav, &bytes, &mut out).and_then(|_| out.flush());
+    match result {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(ExitCode::SUCCESS),
+        Err(e) => Err(e).context("cannot write to stdout"),
+    }
 }
 
 /// Totals over all streams of the file.

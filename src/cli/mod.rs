@@ -1,8 +1,10 @@
 //! Command-line verbs of the `roadscan` binary; each verb lives in its own file.
 
 mod decode;
+mod info;
 mod lms;
 mod lms_json;
+mod recover;
 mod sim;
 
 use std::process::ExitCode;
@@ -31,6 +33,10 @@ pub enum Command {
     Lms(lms::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
+    /// Rewrite a run cut short (kill -9, power cut) into RUN.recovered.mcap beside it.
+    Recover(recover::Args),
+    /// Summarise a run: duration, per-sensor counts and rates, losses, gaps, events, alignment.
+    Info(info::Args),
 }
 
 /// Logs go to stderr through `tracing`, so stdout stays clean for JSON.
@@ -54,5 +60,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Sim(args) => sim::run(args),
         Command::Lms(args) => lms::run(args),
         Command::Decode(args) => decode::run(args),
+        Command::Recover(args) => recover::run(args),
+        Command::Info(args) => info::run(args),
     }
 }
