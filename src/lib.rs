@@ -4,8 +4,12 @@
 //! console live here; heavy office analyses live in the `roadscan-workbench` package.
 
 pub mod capture;
+pub mod control;
 pub mod iri;
 pub mod profile;
+pub mod record;
 pub mod run;
 pub mod sensors;
 pub mod sim;
+pub mod survey;
+pub mod timesync;

@@ -4,8 +4,10 @@ mod decode;
 mod info;
 mod lms;
 mod lms_json;
+mod record;
 mod recover;
 mod sim;
+mod status;
 
 use std::process::ExitCode;
 
@@ -33,6 +35,14 @@ pub enum Command {
     Lms(lms::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
+    /// Record a survey run (the acquisition daemon): sensors of the survey file into one MCAP run.
+    Record(record::Args),
+    /// Status of the running recorder (over its control socket).
+    Status(status::StatusArgs),
+    /// Stop the running recorder cleanly.
+    Stop(status::StopArgs),
+    /// Add an operator mark (event) to the run being recorded.
+    Event(status::EventArgs),
     /// Rewrite a run cut short (kill -9, power cut) into RUN.recovered.mcap beside it.
     Recover(recover::Args),
     /// Summarise a run: duration, per-sensor counts and rates, losses, gaps, events, alignment.
@@ -61,6 +71,10 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Lms(args) => lms::run(args),
         Command::Decode(args) => decode::run(args),
         Command::Recover(args) => recover::run(args),
+        Command::Record(args) => record::run(args, cli.verbose),
+        Command::Status(args) => status::status(args),
+        Command::Stop(args) => status::stop(args),
+        Command::Event(args) => status::event(args),
         Command::Info(args) => info::run(args),
     }
 }

@@ -1,0 +1,329 @@
+//! The recorder's live status: what `{"cmd":"status"}` answers and `roadscan status --json`
+//! prints. Sensor tasks update it as bytes arrive; the control server serialises it.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::run::schema::SensorKind;
+use crate::sensors::gps::nmea::{self, SentenceData};
+use crate::sensors::imu::mtdata2::{self, Mtdata2Packet};
+use crate::sensors::imu::xbus::{XbusFramer, MID_MTDATA2};
+use crate::sensors::odo::counter_line;
+use crate::timesync::ClockEstimate;
+
+/// Receive times kept per sensor for the rate (seconds of history).
+pub const RATE_WINDOW: Duration = Duration::from_secs(2);
+/// Events kept for the status.
+pub const LAST_EVENTS: usize = 10;
+
+/// Link state of one sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LinkState {
+    /// Not connected yet, or reconnecting.
+    Connecting,
+    /// Data arriving.
+    Streaming,
+    /// Connected, but nothing for longer than a few periods.
+    Silent,
+    /// Device cannot be opened (the reason is in `error`).
+    Error,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct LmsSettings {
+    pub frequency_hz: Option<f64>,
+    pub resolution_deg: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SensorStatus {
+    pub name: String,
+    pub kind: SensorKind,
+    pub source: String,
+    pub state: LinkState,
+    pub rate_hz: Option<f64>,
+    pub configured_rate_hz: Option<f64>,
+    pub messages: u64,
+    pub bytes: u64,
+    /// Telegrams missing by the sensor's counter.
+    pub lost: u64,
+    pub reconnects: u64,
+    /// Bytes that did not frame (kept in the run's `unframed` channel).
+    pub unframed_bytes: u64,
+    pub last_age_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lms: Option<LmsSettings>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+    #[serde(skip)]
+    recent: VecDeque<Instant>,
+    #[serde(skip)]
+    last: Option<Instant>,
+}
+
+impl SensorStatus {
+    pub fn new(
+        name: &str,
+        kind: SensorKind,
+        source: &str,
+        configured_rate_hz: Option<f64>,
+    ) -> Self {
+        Self {
+            name: name.to_owned(),
+            kind,
+            source: source.to_owned(),
+            state: LinkState::Connecting,
+            rate_hz: None,
+            configured_rate_hz,
+            messages: 0,
+            bytes: 0,
+            lost: 0,
+            reconnects: 0,
+            unframed_bytes: 0,
+            last_age_s: None,
+            lms: None,
+            error: None,
+            recent: VecDeque::new(),
+            last: None,
+        }
+    }
+
+    pub fn message(&mut self, at: Instant, bytes: usize) {
+        self.messages += 1;
+        self.bytes += bytes as u64;
+        self.state = LinkState::Streaming;
+        self.error = None;
+        self.last = Some(at);
+        self.recent.push_back(at);
+        while self
+            .recent
+            .front()
+            .is_some_and(|&t| at.duration_since(t) > RATE_WINDOW)
+        {
+            self.recent.pop_front();
+        }
+    }
+
+    /// Refreshes the derived fields (rate, age, silence) for `now`.
+    pub fn refresh(&mut self, now: Instant) {
+        while self
+            .recent
+            .front()
+            .is_some_and(|&t| now.saturating_duration_since(t) > RATE_WINDOW)
+        {
+            self.recent.pop_front();
+        }
+        self.rate_hz = match (self.recent.front(), self.recent.back()) {
+            (Some(&a), Some(&b)) if self.recent.len() > 1 && b > a => {
+                Some((self.recent.len() - 1) as f64 / (b - a).as_secs_f64())
+            }
+            _ => None,
+        };
+        self.last_age_s = self
+            .last
+            .map(|t| now.saturating_duration_since(t).as_secs_f64());
+        let silent_after = self
+            .configured_rate_hz
+            .filter(|hz| *hz > 0.0)
+            .map_or(1.0, |hz| (5.0 / hz).max(0.5));
+        if self.state == LinkState::Streaming && self.last_age_s.is_some_and(|a| a > silent_after) {
+            self.state = LinkState::Silent;
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct GpsStatus {
+    pub fix_quality: Option<u8>,
+    pub satellites: Option<u16>,
+    pub hdop: Option<f64>,
+    pub lat_deg: Option<f64>,
+    pub lon_deg: Option<f64>,
+    pub alt_m: Option<f64>,
+    pub utc_time: Option<String>,
+    pub speed_mps: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct OdometerStatus {
+    pub ticks: Option<u32>,
+    /// Travelled since the recorder started, from `calibration.odometer.ticks_per_m`.
+    pub distance_m: Option<f64>,
+    pub speed_mps: Option<f64>,
+    #[serde(skip)]
+    first: Option<(u64, u32)>,
+    #[serde(skip)]
+    previous: Option<(u64, u32)>,
+}
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct ImuStatus {
+    pub roll_deg: Option<f64>,
+    pub pitch_deg: Option<f64>,
+    pub yaw_deg: Option<f64>,
+}
+
+/// Knots to metres per second (1 kn = 1852 m / 3600 s, exact by definition).
+const MPS_PER_KNOT: f64 = 1852.0 / 3600.0;
+
+/// Navigation values shown live, decoded from the sentences as they pass.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct NavStatus {
+    pub gps: GpsStatus,
+    pub odometer: OdometerStatus,
+    pub imu: ImuStatus,
+}
+
+impl NavStatus {
+    /// One NMEA frame (a sentence or the odometer counter line).
+    pub fn nmea(&mut self, line: &[u8], ticks_per_m: Option<f64>) {
+        let end = line
+            .iter()
+            .rposition(|&b| b != b'\r' && b != b'\n')
+            .map_or(0, |i| i + 1);
+        let Ok(frame) = nmea::framing::check(line.get(..end).unwrap_or_default()) else {
+            return;
+        };
+        let Ok(sentence) = nmea::parse(&frame) else {
+            return;
+        };
+        if let Some(Ok(c)) = counter_line::from_sentence(&sentence) {
+            self.odometer_ticks(c.time_ms, c.ticks, ticks_per_m);
+            return;
+        }
+        let g = &mut self.gps;
+        match &sentence.data {
+            SentenceData::Gga(gga) => {
+                g.fix_quality = gga.fix_quality;
+                g.satellites = gga.satellites;
+                g.hdop = gga.hdop;
+                g.lat_deg = gga.lat_deg;
+                g.lon_deg = gga.lon_deg;
+                g.alt_m = gga.alt_m;
+                g.utc_time = gga.utc_time.map(|t| t.iso());
+            }
+            SentenceData::Rmc(rmc) => g.speed_mps = rmc.speed_kn.map(|kn| kn * MPS_PER_KNOT),
+            _ => {}
+        }
+    }
+
+    pub fn odometer_ticks(&mut self, time_ms: u64, ticks: u32, ticks_per_m: Option<f64>) {
+        let o = &mut self.odometer;
+        o.ticks = Some(ticks);
+        let first = *o.first.get_or_insert((time_ms, ticks));
+        if let Some(tpm) = ticks_per_m.filter(|t| *t > 0.0) {
+            o.distance_m = Some(f64::from(counter_line::ticks_between(first.1, ticks)) / tpm);
+            if let Some((t0, k0)) = o.previous {
+                if time_ms > t0 {
+                    let dt_s = (time_ms - t0) as f64 * 1e-3;
+                    o.speed_mps =
+                        Some(f64::from(counter_line::ticks_between(k0, ticks)) / tpm / dt_s);
+                }
+            }
+        }
+        o.previous = Some((time_ms, ticks));
+    }
+
+    /// One Xbus frame: Euler angles when the IMU sends them.
+    pub fn mtdata2(&mut self, frame: &[u8]) {
+        let mut f = XbusFramer::new();
+        f.push(frame);
+        let Some(Ok(x)) = f.try_read() else { return };
+        if x.mid != MID_MTDATA2 {
+            return;
+        }
+        let Ok(packets) = mtdata2::decode(&x.data) else {
+            return;
+        };
+        for p in packets {
+            if let Mtdata2Packet::Vector { id, values } = p {
+                if mtdata2::vector_quantity(id).map(|(n, _)| n) == Some("euler_deg") {
+                    self.imu.roll_deg = values.first().copied();
+                    self.imu.pitch_deg = values.get(1).copied();
+                    self.imu.yaw_deg = values.get(2).copied();
+                }
+            }
+        }
+    }
+}
+
+/// Everything the status answer holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Status {
+    #[serde(rename = "type")]
+    pub kind: &'static str,
+    pub recording: bool,
+    pub run: Option<String>,
+    pub pid: u32,
+    pub socket: String,
+    pub duration_s: Option<f64>,
+    pub file_bytes: Option<u64>,
+    pub free_disk_bytes: Option<u64>,
+    pub messages: Option<u64>,
+    pub writer_error: Option<String>,
+    pub sensors: Vec<SensorStatus>,
+    #[serde(flatten)]
+    pub nav: NavStatus,
+    pub timesync: Vec<ClockEstimate>,
+    pub events: VecDeque<Value>,
+}
+
+impl Status {
+    pub fn push_event(&mut self, event: Value) {
+        if self.events.len() == LAST_EVENTS {
+            self.events.pop_front();
+        }
+        self.events.push_back(event);
+    }
+}
+
+/// Free bytes for unprivileged users on the file system holding `path`.
+pub fn free_disk_bytes(path: &std::path::Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
+    let dir = dir.unwrap_or(std::path::Path::new("."));
+    let c = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+    let mut s: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: `c` is a valid NUL-terminated path and `s` a writable statvfs.
+    let rc = unsafe { libc::statvfs(c.as_ptr(), &mut s) };
+    #[allow(clippy::useless_conversion)] // field widths differ between targets
+    (rc == 0).then(|| u64::from(s.f_bavail) * u64::from(s.f_frsize))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rate_follows_arrivals_and_silence_is_noticed() {
+        let mut s = SensorStatus::new("lms111", SensorKind::Lms111, "x", Some(50.0));
+        let t0 = Instant::now();
+        for i in 0..51 {
+            s.message(t0 + Duration::from_millis(20 * i), 100);
+        }
+        s.refresh(t0 + Duration::from_millis(1000));
+        assert!((s.rate_hz.unwrap() - 50.0).abs() < 1e-6);
+        assert_eq!(s.state, LinkState::Streaming);
+        s.refresh(t0 + Duration::from_millis(2000));
+        assert_eq!(s.state, LinkState::Silent);
+    }
+
+    #[test]
+    fn gga_fills_the_fix_and_counter_lines_the_odometer() {
+        let mut n = NavStatus::default();
+        n.nmea(
+            b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n",
+            None,
+        );
+        assert_eq!(n.gps.satellites, Some(8));
+        assert_eq!(n.gps.hdop, Some(0.9));
+        n.odometer_ticks(1000, 100, Some(1000.0));
+        n.odometer_ticks(1100, 1100, Some(1000.0));
+        assert_eq!(n.odometer.distance_m, Some(1.0));
+        assert!((n.odometer.speed_mps.unwrap() - 10.0).abs() < 1e-9);
+    }
+}

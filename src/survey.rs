@@ -1,0 +1,347 @@
+//! The survey configuration (`survey.toml`): which sensors, where, at what settings, and who
+//! drives which route. The same file serves the emulator and the real vehicle: a serial
+//! sensor's `device` is a path, or `"sim"` to take the emulator's pseudo-terminal from its
+//! state file. `samples/survey.toml` documents every field.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::run::schema::{Protocol, SensorKind};
+
+/// `device = "sim"`: the path comes from the emulator's state file.
+pub const SIM_DEVICE: &str = "sim";
+
+#[derive(Debug, Error)]
+pub enum SurveyError {
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Parse { path: PathBuf, message: String },
+    #[error("{path}: sensor {sensor:?}: {message}")]
+    Invalid {
+        path: PathBuf,
+        sensor: String,
+        message: String,
+    },
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RunSection {
+    #[serde(default)]
+    pub operator: Option<String>,
+    #[serde(default)]
+    pub route: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Close the run cleanly once the file reaches this size.
+    #[serde(default)]
+    pub max_size_mb: Option<f64>,
+    /// Control socket (default `$XDG_RUNTIME_DIR/roadscan/control.sock`).
+    #[serde(default)]
+    pub socket: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// The emulator's state file (pty paths); default: the emulator's default path.
+    #[serde(default)]
+    pub state_file: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum LmsModel {
+    Lms111,
+    Lms400,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LmsDialect {
+    #[default]
+    ColaB,
+    ColaA,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct LmsSensor {
+    pub name: String,
+    pub model: LmsModel,
+    /// `host:port` of the scanner (SICK port 2111/2112).
+    pub address: String,
+    #[serde(default)]
+    pub dialect: LmsDialect,
+    /// Scan frequency to apply; with `resolution_deg`, or neither (keep the device's).
+    #[serde(default)]
+    pub frequency_hz: Option<f64>,
+    #[serde(default)]
+    pub resolution_deg: Option<f64>,
+}
+
+impl LmsSensor {
+    pub fn kind(&self) -> SensorKind {
+        match self.model {
+            LmsModel::Lms111 => SensorKind::Lms111,
+            LmsModel::Lms400 => SensorKind::Lms400,
+        }
+    }
+
+    pub fn protocol(&self) -> Protocol {
+        match self.dialect {
+            LmsDialect::ColaB => Protocol::ColaB,
+            LmsDialect::ColaA => Protocol::ColaA,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Parity {
+    #[default]
+    None,
+    Odd,
+    Even,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum FlowControl {
+    #[default]
+    None,
+    Software,
+    Hardware,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PpsLine {
+    #[default]
+    None,
+    /// Pulse-per-second on the DCD modem line (the common wiring, gpsd's default).
+    Dcd,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SerialSensor {
+    pub name: String,
+    pub kind: SerialKind,
+    pub protocol: SerialProtocol,
+    /// Device path (`/dev/ttyUSB0`) or `"sim"`.
+    pub device: String,
+    #[serde(default = "default_baud")]
+    pub baud: u32,
+    #[serde(default = "default_data_bits")]
+    pub data_bits: u8,
+    #[serde(default)]
+    pub parity: Parity,
+    #[serde(default = "default_stop_bits")]
+    pub stop_bits: u8,
+    #[serde(default)]
+    pub flow_control: FlowControl,
+    #[serde(default)]
+    pub pps: PpsLine,
+    /// The rate the sensor is set to send at (for status and gap detection).
+    #[serde(default)]
+    pub rate_hz: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SerialKind {
+    Gps,
+    Imu,
+    Odometer,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum SerialProtocol {
+    Nmea,
+    Mtdata2,
+    Ubx,
+    CounterLine,
+}
+
+impl SerialSensor {
+    pub fn sensor_kind(&self) -> SensorKind {
+        match self.kind {
+            SerialKind::Gps => SensorKind::Gps,
+            SerialKind::Imu => SensorKind::Imu,
+            SerialKind::Odometer => SensorKind::Odometer,
+        }
+    }
+
+    pub fn protocol(&self) -> Protocol {
+        match self.protocol {
+            SerialProtocol::Nmea => Protocol::Nmea,
+            SerialProtocol::Mtdata2 => Protocol::Mtdata2,
+            SerialProtocol::Ubx => Protocol::Ubx,
+            SerialProtocol::CounterLine => Protocol::CounterLine,
+        }
+    }
+
+    pub fn from_sim(&self) -> bool {
+        self.device == SIM_DEVICE
+    }
+}
+
+/// 115 200 Bd: what u-blox, Xsens and the emulator use by default.
+fn default_baud() -> u32 {
+    115_200
+}
+/// 8N1 framing, the NMEA 0183 / RS-232 norm.
+fn default_data_bits() -> u8 {
+    8
+}
+fn default_stop_bits() -> u8 {
+    1
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Survey {
+    #[serde(default)]
+    pub run: RunSection,
+    #[serde(default)]
+    pub sim: SimSection,
+    #[serde(default)]
+    pub lms: Vec<LmsSensor>,
+    #[serde(default)]
+    pub serial: Vec<SerialSensor>,
+    /// Mounting and lever arms, kept as given and written into the run's metadata.
+    #[serde(default)]
+    pub calibration: toml::Table,
+}
+
+/// A loaded survey and the text it came from (recorded verbatim in the run).
+#[derive(Debug, Clone)]
+pub struct SurveyFile {
+    pub path: PathBuf,
+    pub text: String,
+    pub survey: Survey,
+}
+
+impl SurveyFile {
+    pub fn load(path: &Path) -> Result<Self, SurveyError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SurveyError::Read {
+            path: path.into(),
+            source,
+        })?;
+        let survey = parse(&text, path)?;
+        Ok(Self {
+            path: path.into(),
+            text,
+            survey,
+        })
+    }
+}
+
+/// Parses and checks a survey file's text (`path` only names it in errors).
+pub fn parse(text: &str, path: &Path) -> Result<Survey, SurveyError> {
+    let survey: Survey = toml::from_str(text).map_err(|e| SurveyError::Parse {
+        path: path.into(),
+        message: e.to_string(),
+    })?;
+    let invalid = |sensor: &str, message: String| SurveyError::Invalid {
+        path: path.into(),
+        sensor: sensor.to_owned(),
+        message,
+    };
+    let mut names = std::collections::HashSet::new();
+    let all = survey
+        .lms
+        .iter()
+        .map(|l| l.name.as_str())
+        .chain(survey.serial.iter().map(|s| s.name.as_str()));
+    for name in all {
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(invalid(name, "names are letters, digits and _".into()));
+        }
+        if !names.insert(name) {
+            return Err(invalid(name, "name used twice".into()));
+        }
+    }
+    for l in &survey.lms {
+        if l.frequency_hz.is_some() != l.resolution_deg.is_some() {
+            return Err(invalid(
+                &l.name,
+                "give frequency_hz and resolution_deg together, or neither".into(),
+            ));
+        }
+    }
+    for s in &survey.serial {
+        if !(5..=8).contains(&s.data_bits) || !(1..=2).contains(&s.stop_bits) || s.baud == 0 {
+            return Err(invalid(
+                &s.name,
+                format!(
+                    "framing {} Bd {}{}: data bits 5–8, stop bits 1–2",
+                    s.baud, s.data_bits, s.stop_bits
+                ),
+            ));
+        }
+    }
+    Ok(survey)
+}
+
+/// Calibration as flat `a.b.c = value` strings for the run's metadata.
+pub fn flatten_table(table: &toml::Table) -> BTreeMap<String, String> {
+    fn walk(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    walk(&key, v, out);
+                }
+            }
+            other => {
+                out.insert(prefix.to_owned(), other.to_string());
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    for (k, v) in table {
+        walk(k, v, &mut out);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sample_survey_parses() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/survey.toml");
+        let f = SurveyFile::load(&path).unwrap();
+        let s = &f.survey;
+        assert!(s.lms.iter().any(|l| l.model == LmsModel::Lms111));
+        assert!(s.serial.iter().any(|l| l.kind == SerialKind::Gps));
+        assert!(!flatten_table(&s.calibration).is_empty());
+    }
+
+    #[test]
+    fn bad_files_name_the_problem() {
+        let p = Path::new("x.toml");
+        let e = parse("[[lms]]\nname='a'\nmodel='lms999'\naddress='x'", p).unwrap_err();
+        assert!(e.to_string().contains("x.toml"), "{e}");
+        let dup = "[[lms]]\nname='a'\nmodel='lms111'\naddress='x'\n[[serial]]\nname='a'\nkind='gps'\nprotocol='nmea'\ndevice='sim'";
+        assert!(parse(dup, p).unwrap_err().to_string().contains("twice"));
+        let half = "[[lms]]\nname='a'\nmodel='lms111'\naddress='x'\nfrequency_hz=50";
+        assert!(parse(half, p).unwrap_err().to_string().contains("together"));
+    }
+}
