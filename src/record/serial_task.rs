@@ -230,9 +230,10 @@ impl StreamState {
     }
 
     fn frame(&mut self, frame: &[u8], at: Instant, pps: &Mutex<Option<Instant>>) {
+        let ubx = frame.starts_with(&[0xB5, 0x62]);
         let s: Stamp = match self.protocol {
             Protocol::Mtdata2 => stamp::mtdata2(frame),
-            Protocol::Ubx => stamp::ubx(frame),
+            _ if ubx => stamp::ubx(frame),
             _ => stamp::nmea_line(frame, &mut self.date),
         };
         let publish = s.utc_ns.or(s.sensor_clock_ns);
@@ -249,7 +250,7 @@ impl StreamState {
                     edge,
                 );
             }
-        } else if let Some(ns) = s.sensor_clock_ns {
+        } else if let Some(ns) = s.sensor_clock_ns.filter(|_| !ubx) {
             let ns = match self.protocol {
                 // SampleTimeFine is a u32 of 10 kHz ticks: unwrap in ticks.
                 Protocol::Mtdata2 => self.clock.unwrap(ns / 100_000, 1 << 32) * 100_000,
@@ -260,7 +261,7 @@ impl StreamState {
         let protocol = self.protocol;
         let tpm = self.ticks_per_m;
         self.shared.with_nav(|n| match protocol {
-            Protocol::Nmea | Protocol::CounterLine => n.nmea(frame, tpm),
+            Protocol::Nmea | Protocol::CounterLine if !ubx => n.nmea(frame, tpm),
             Protocol::Mtdata2 => n.mtdata2(frame),
             _ => {}
         });

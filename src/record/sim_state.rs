@@ -40,9 +40,17 @@ pub fn runtime_dir() -> PathBuf {
     }
 }
 
-/// The emulator's default state file.
+/// The emulator's default state file (as `roadscan sim --scene` writes it):
+/// `$XDG_RUNTIME_DIR/roadscan/sim.json`, else `/tmp/roadscan-sim-$UID.json`.
 pub fn default_state_file() -> PathBuf {
-    runtime_dir().join(STATE_FILE_NAME)
+    match std::env::var_os("XDG_RUNTIME_DIR").filter(|v| !v.is_empty()) {
+        Some(dir) => PathBuf::from(dir).join("roadscan").join(STATE_FILE_NAME),
+        None => {
+            // SAFETY: getuid has no preconditions and cannot fail.
+            let uid = unsafe { libc::getuid() };
+            PathBuf::from(format!("/tmp/roadscan-sim-{uid}.json"))
+        }
+    }
 }
 
 /// Device path of `kind` in the state file at `path`.

@@ -3,13 +3,15 @@
 //! The run keeps a sensor's bytes exactly as received: each checked frame becomes one
 //! message of the sensor channel, anything else (junk, bad checksums, cut sentences)
 //! becomes an `unframed` message, so nothing is thrown away and a later decoder can look
-//! again. NMEA-framed protocols are cut at line ends (the sentence keeps its own CR LF);
-//! binary ones (UBX, Xbus) at the frame offsets their framers report.
+//! again. NMEA, the counter line and UBX share one splitter, since u-blox receivers (and
+//! the emulated odometer) interleave NMEA sentences and UBX frames on one port: sentences
+//! are cut at their line end (keeping their CR LF), UBX frames by their length field and
+//! checked by their Fletcher checksum. Xbus frames are cut at the offsets its framer reports.
 
 use crate::run::schema::Protocol;
 use crate::sensors::gps::nmea::framing::check as check_nmea;
 use crate::sensors::imu::xbus::{self, XbusFramer};
-use crate::sensors::odo::ubx::UbxFramer;
+use crate::sensors::odo::ubx::framing::fletcher8;
 
 /// A line longer than this without a line end is flushed as unframed bytes
 /// (NMEA's own limit is 82; see `nmea::framing::MAX_SENTENCE_BYTES`).
@@ -26,8 +28,8 @@ pub enum Piece {
 }
 
 enum Framer {
-    Lines,
-    Ubx(UbxFramer),
+    /// NMEA sentences and UBX frames, interleaved.
+    Mixed,
     Xbus(XbusFramer),
 }
 
@@ -42,9 +44,8 @@ pub struct Splitter {
 impl Splitter {
     pub fn new(protocol: Protocol) -> Self {
         let framer = match protocol {
-            Protocol::Ubx => Framer::Ubx(UbxFramer::new()),
             Protocol::Mtdata2 => Framer::Xbus(XbusFramer::new()),
-            _ => Framer::Lines,
+            _ => Framer::Mixed,
         };
         Self {
             framer,
@@ -60,24 +61,7 @@ impl Splitter {
         self.pushed += bytes.len() as u64;
         let mut out = Vec::new();
         match &mut self.framer {
-            Framer::Lines => split_lines(&mut self.pending, &mut out),
-            Framer::Ubx(f) => {
-                f.push(bytes);
-                while let Some(r) = f.try_read() {
-                    if let Ok(frame) = r {
-                        let len = frame.payload.len() + UBX_OVERHEAD_BYTES;
-                        take_frame(
-                            &mut self.pending,
-                            &mut self.base,
-                            frame.offset,
-                            len,
-                            &mut out,
-                        );
-                    }
-                }
-                let consumed = self.pushed - f.buffered() as u64;
-                take_unframed_before(&mut self.pending, &mut self.base, consumed, &mut out);
-            }
+            Framer::Mixed => split_mixed(&mut self.pending, &mut out),
             Framer::Xbus(f) => {
                 f.push(bytes);
                 while let Some(r) = f.try_read() {
@@ -132,13 +116,89 @@ fn take_unframed_before(pending: &mut Vec<u8>, base: &mut u64, end: u64, out: &m
     }
 }
 
-fn split_lines(pending: &mut Vec<u8>, out: &mut Vec<Piece>) {
-    while let Some(nl) = pending.iter().position(|&b| b == b'\n') {
-        let line: Vec<u8> = pending.drain(..=nl).collect();
-        classify_line(line, out);
+/// UBX sync characters [u-blox M8 protocol §32.2].
+const UBX_SYNC: [u8; 2] = [0xB5, 0x62];
+/// Longest UBX payload accepted; a longer length field is taken for junk.
+const MAX_UBX_PAYLOAD_BYTES: usize = 8192;
+
+/// What the head of the pending bytes is.
+enum Head {
+    /// A complete piece of this many bytes.
+    Frame(usize),
+    Junk(usize),
+    Line(usize),
+    /// More bytes are needed.
+    Wait,
+}
+
+fn ubx_head(p: &[u8]) -> Head {
+    let Some(&[l0, l1]) = p.get(4..6) else {
+        return Head::Wait;
+    };
+    let len = usize::from(u16::from_le_bytes([l0, l1]));
+    if len > MAX_UBX_PAYLOAD_BYTES {
+        return Head::Junk(1);
     }
-    if pending.len() > MAX_LINE_BYTES {
-        out.push(Piece::Unframed(std::mem::take(pending)));
+    let total = len + UBX_OVERHEAD_BYTES;
+    let (Some(body), Some(&[a, b])) = (p.get(2..6 + len), p.get(6 + len..total)) else {
+        return Head::Wait;
+    };
+    if fletcher8(body) == (a, b) {
+        Head::Frame(total)
+    } else {
+        Head::Junk(1)
+    }
+}
+
+fn head(p: &[u8]) -> Head {
+    if p.starts_with(&UBX_SYNC) {
+        return ubx_head(p);
+    }
+    if p == [UBX_SYNC[0]] {
+        return Head::Wait;
+    }
+    // Up to the line end, unless a UBX frame starts first (a sentence never holds 0xB5).
+    let sync = p.windows(2).position(|w| w == UBX_SYNC);
+    let nl = p.iter().position(|&b| b == b'\n');
+    match (nl, sync) {
+        (Some(nl), Some(s)) if s <= nl => Head::Junk(s),
+        (Some(nl), _) => Head::Line(nl + 1),
+        (None, Some(s)) => Head::Junk(s),
+        (None, None) if p.len() > MAX_LINE_BYTES => Head::Junk(p.len()),
+        (None, None) => Head::Wait,
+    }
+}
+
+fn split_mixed(pending: &mut Vec<u8>, out: &mut Vec<Piece>) {
+    let mut junk: Vec<u8> = Vec::new();
+    loop {
+        match head(pending) {
+            Head::Wait => break,
+            Head::Junk(n) => junk.extend(pending.drain(..n.clamp(1, pending.len()))),
+            Head::Frame(n) => {
+                flush_junk(&mut junk, out);
+                out.push(Piece::Frame(pending.drain(..n).collect()));
+            }
+            Head::Line(n) => {
+                let line: Vec<u8> = pending.drain(..n).collect();
+                flush_junk(&mut junk, out);
+                classify_line(line, out);
+            }
+        }
+        if pending.is_empty() {
+            break;
+        }
+    }
+    flush_junk(&mut junk, out);
+}
+
+fn flush_junk(junk: &mut Vec<u8>, out: &mut Vec<Piece>) {
+    if !junk.is_empty() {
+        // Junk right before a sentence's line belongs with the junk of that line.
+        match out.last_mut() {
+            Some(Piece::Unframed(prev)) => prev.append(junk),
+            _ => out.push(Piece::Unframed(std::mem::take(junk))),
+        }
     }
 }
 
@@ -203,6 +263,36 @@ mod tests {
             ]
         );
         assert_eq!(joined(&pieces), input);
+    }
+
+    #[test]
+    fn counter_lines_and_ubx_interleave_on_one_port() {
+        let ubx = ubx_encode(0x10, 0x02, &[0x0A, b'\n', 0xB5, 0x62]);
+        let line = crate::sensors::odo::counter_line::encode(
+            &crate::sensors::odo::counter_line::CounterLine {
+                time_ms: 5000,
+                ticks: 1234,
+                direction: None,
+            },
+        )
+        .into_bytes();
+        let mut input = line.clone();
+        input.extend_from_slice(&ubx);
+        input.extend_from_slice(b"zz");
+        input.extend_from_slice(&line);
+        let mut s = Splitter::new(Protocol::CounterLine);
+        let pieces: Vec<Piece> = input.chunks(3).flat_map(|c| s.push(c)).collect();
+        assert_eq!(pieces.first(), Some(&Piece::Frame(line.clone())));
+        assert_eq!(pieces.get(1), Some(&Piece::Frame(ubx.clone())));
+        assert_eq!(joined(&pieces), input);
+        assert_eq!(
+            pieces
+                .iter()
+                .filter(|p| matches!(p, Piece::Frame(_)))
+                .count(),
+            3,
+            "{pieces:?}"
+        );
     }
 
     #[test]
