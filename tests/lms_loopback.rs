@@ -13,7 +13,7 @@ use roadscan::sensors::lms::client::{
 use roadscan::sensors::lms::{Dialect, Model, Reply, Request, ScanConfig, ScanConfigStatus};
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::scene::FlatRoad;
+use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
 
 /// An emulated scanner without range noise on a free loopback port (or on `addr`).
@@ -23,7 +23,7 @@ async fn emulator(model: ScannerModel, addr: Option<SocketAddr>) -> LmsServer {
     config.noise_sigma_mm = Some(0.0);
     let device = Arc::new(EmulatedLms::new(
         &config,
-        FlatRoad::default().scene(),
+        FlatRoad::default().slice(),
         1,
         Instant::now(),
     ));

@@ -9,7 +9,7 @@ use std::time::Instant;
 use anyhow::Context as _;
 use roadscan::sim::config::{ScannerConfig, ScannerModel, SimConfig};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::scene::FlatRoad;
+use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
 use tracing::info;
 
@@ -89,7 +89,7 @@ fn build_config(args: &Args) -> anyhow::Result<SimConfig> {
 
 async fn serve(config: SimConfig) -> anyhow::Result<()> {
     let boot = Instant::now();
-    let scene = config.scene.scene();
+    let scene = config.scene.slice();
     let mut servers = Vec::new();
     for (index, scanner) in config.lms.iter().enumerate() {
         let seed = config.seed.wrapping_add(index as u64);

@@ -7,7 +7,7 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use super::raycast::Mount;
-use super::scene::{FlatRoad, Point};
+use super::slice::{FlatRoad, Point};
 use crate::sensors::lms::device::Model;
 
 /// Errors reading an emulator configuration file.

@@ -23,7 +23,7 @@ use super::lms_state::{self, Device};
 use super::lms_telegrams::{lmd_scan, lms400_scan};
 use super::noise::Noise;
 use super::pacing::{Pacer, Tick};
-use super::scene::Scene;
+use super::slice::Slice;
 use crate::sensors::lms::command::{CommandError, Request};
 use crate::sensors::lms::config::ScanConfig;
 use crate::sensors::lms::device::{validate, Model, SettingsError, LMS111_PAIRS};
@@ -51,7 +51,7 @@ pub struct EmulatedLms {
 
 impl EmulatedLms {
     /// A scanner powered on at `boot`, placed in `scene` as `config` says.
-    pub fn new(config: &ScannerConfig, scene: Scene, seed: u64, boot: Instant) -> Self {
+    pub fn new(config: &ScannerConfig, scene: Slice, seed: u64, boot: Instant) -> Self {
         let model = config.model.model();
         let noise = Noise::new(seed, config.noise_sigma_mm() / 1000.0);
         Self {

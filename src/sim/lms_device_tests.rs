@@ -12,7 +12,7 @@ use crate::sensors::lms::lms400::Lms400Scan;
 use crate::sim::config::ScannerModel;
 use crate::sim::lms_state::remission_u8;
 use crate::sim::lms_telegrams::utc_timestamp;
-use crate::sim::scene::FlatRoad;
+use crate::sim::slice::FlatRoad;
 use std::time::SystemTime;
 
 fn lms(model: ScannerModel) -> (Arc<EmulatedLms>, Instant) {
@@ -20,7 +20,7 @@ fn lms(model: ScannerModel) -> (Arc<EmulatedLms>, Instant) {
     let config = ScannerConfig::new(model, "127.0.0.1:0".parse().unwrap());
     let lms = Arc::new(EmulatedLms::new(
         &config,
-        FlatRoad::default().scene(),
+        FlatRoad::default().slice(),
         1,
         boot,
     ));

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::noise::Noise;
 use super::raycast::{self, Mount, WorkingRange};
-use super::scene::Scene;
+use super::slice::Slice;
 use crate::sensors::lms::command::{
     AUTHORIZED_CLIENT_HASH, LEVEL_AUTHORIZED_CLIENT, LEVEL_SERVICE, SERVICE_HASH,
 };
@@ -102,7 +102,7 @@ pub struct DeviceState {
 pub struct Device {
     pub model: Model,
     pub mount: Mount,
-    pub scene: Scene,
+    pub scene: Slice,
     /// Power-on instant: origin of the µs clocks.
     pub boot: Instant,
     pub serial_number: u32,
@@ -111,7 +111,7 @@ pub struct Device {
 
 impl Device {
     /// A device just powered on, with its default configuration.
-    pub fn new(model: Model, mount: Mount, scene: Scene, noise: Noise, boot: Instant) -> Self {
+    pub fn new(model: Model, mount: Mount, scene: Slice, noise: Noise, boot: Instant) -> Self {
         let scan = match model {
             Model::Lms111 => LMS111_DEFAULT_SCAN,
             Model::Lms400 => LMS400_DEFAULT_SCAN,
@@ -254,14 +254,14 @@ pub fn remission_u16(remission: f64) -> u16 {
 mod tests {
     use super::*;
     use crate::sim::config::ScannerConfig;
-    use crate::sim::scene::FlatRoad;
+    use crate::sim::slice::FlatRoad;
 
     fn device(model: Model) -> Device {
         let config = ScannerConfig::new(model.into(), "127.0.0.1:0".parse().unwrap());
         Device::new(
             model,
             config.mount(),
-            FlatRoad::default().scene(),
+            FlatRoad::default().slice(),
             Noise::off(),
             Instant::now(),
         )

@@ -1,4 +1,5 @@
-//! Sensor emulator: stands in for the vehicle's sensors over real sockets.
+//! Sensor emulator: a simulated survey vehicle in a described scene ([`World`]), and the
+//! servers that stand in for its sensors over real sockets and pseudo-terminals.
 
 pub mod config;
 pub mod lms_device;
@@ -8,4 +9,15 @@ pub mod noise;
 pub mod pacing;
 pub mod raycast;
 pub mod scene;
+pub mod sensors;
 pub mod server;
+pub mod settings;
+pub mod slice;
+pub mod truth;
+pub mod vehicle;
+pub mod world;
+
+pub use scene::{Scene, SceneError};
+pub use settings::SimSettings;
+pub use truth::Truth;
+pub use world::{SensorBytes, SimSensor, World, WorldModel};

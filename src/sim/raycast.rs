@@ -1,14 +1,14 @@
 //! What a scanner mounted in a scene measures: one ray per beam, limited to its working range.
 
 use super::noise::Noise;
-use super::scene::{Point, Scene};
+use super::slice::{Point, Slice};
 
 /// Where a scanner sits in the cross-section and how it is turned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mount {
     /// Position of the scanner's optical centre, m.
     pub position: Point,
-    /// Scene angle of the device's 0° beam, degrees (from +y towards +z).
+    /// Slice angle of the device's 0° beam, degrees (from +y towards +z).
     ///
     /// 0 for an LMS111 mounted upright (device 90° = straight up); 180 for a scanner turned
     /// upside down, whose device 90° then points at the road.
@@ -16,7 +16,7 @@ pub struct Mount {
 }
 
 impl Mount {
-    /// Scene angle of the beam at `device_angle_deg`.
+    /// Slice angle of the beam at `device_angle_deg`.
     pub fn scene_angle_deg(&self, device_angle_deg: f64) -> f64 {
         self.rotation_deg + device_angle_deg
     }
@@ -40,7 +40,7 @@ pub struct Sample {
 
 /// Cast one ray per device angle `start_deg + i·step_deg`, `i < count`, with noise added.
 pub fn scan(
-    scene: &Scene,
+    scene: &Slice,
     mount: &Mount,
     start_deg: f64,
     step_deg: f64,
@@ -79,7 +79,7 @@ pub fn scan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::scene::FlatRoad;
+    use crate::sim::slice::FlatRoad;
 
     const LMS111_RANGE: WorkingRange = WorkingRange {
         min_m: 0.5,
@@ -95,7 +95,7 @@ mod tests {
         };
         // 1081 beams −45…225° at 0.25°; beam 0 (−45°) and 1080 (225°) are 45° off straight down.
         let samples = scan(
-            &road.scene(),
+            &road.slice(),
             &mount,
             -45.0,
             0.25,
@@ -124,7 +124,7 @@ mod tests {
             max_m: 3.0,
         };
         let samples = scan(
-            &road.scene(),
+            &road.slice(),
             &mount,
             55.0,
             0.5,
@@ -146,7 +146,7 @@ mod tests {
             ..mount
         };
         let samples = scan(
-            &road.scene(),
+            &road.slice(),
             &high,
             55.0,
             0.5,

@@ -3,6 +3,7 @@
 //! [`parse`] turns a checked [`NmeaFrame`] into a [`Sentence`]; types it does not know
 //! (proprietary `P…`, `TXT`, `GBS`, …) pass through as [`SentenceData::Other`] with their fields.
 
+pub mod encode;
 pub mod fields;
 pub mod framing;
 pub mod gga;

@@ -34,6 +34,12 @@ pub enum SurfaceKind {
     PaintedLine,
     Wall,
     Ceiling,
+    /// A surface marking (digits, arrows, words) painted on the road.
+    Marking,
+    /// Kerb or median face and top.
+    Curb,
+    /// Underside of an overhead structure (tunnel ceiling, bridge deck, beams, poles).
+    Structure,
 }
 
 /// One straight piece of the scene.
@@ -54,6 +60,8 @@ pub struct Hit {
     /// Remission of the surface hit, 0…1.
     pub remission: f64,
     pub kind: SurfaceKind,
+    /// |cos| of the angle between the ray and the surface normal (1 = head-on).
+    pub incidence_cos: f64,
 }
 
 /// A flat road in a tunnel-like box: two lanes, three painted lines, shoulders, walls, ceiling.
@@ -107,7 +115,7 @@ impl FlatRoad {
     }
 
     /// The scene as surfaces: road pieces (asphalt and paint alternating), two walls, ceiling.
-    pub fn scene(&self) -> Scene {
+    pub fn slice(&self) -> Slice {
         let half = self.half_width_m();
         let top = self.ceiling_height_m;
         let at = |y_m: f64, z_m: f64| Point { y_m, z_m };
@@ -152,20 +160,37 @@ impl FlatRoad {
             to: at(half, top),
             remission: self.ceiling_remission,
         });
-        Scene { surfaces }
+        Slice {
+            surfaces,
+            arcs: Vec::new(),
+        }
     }
 }
 
 /// A set of surfaces that rays can be cast against.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Scene {
+pub struct Slice {
     pub surfaces: Vec<Surface>,
+    /// Circular arcs (cylinder ceilings cut by the scan plane), intersected exactly.
+    pub arcs: Vec<ArcSurface>,
+}
+
+/// A circular arc of the cross-section: the points `centre + radius·(cos a, sin a)` with
+/// `from_deg ≤ a ≤ to_deg` (angles from +y towards +z).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArcSurface {
+    pub kind: SurfaceKind,
+    pub centre: Point,
+    pub radius_m: f64,
+    pub from_deg: f64,
+    pub to_deg: f64,
+    pub remission: f64,
 }
 
 /// Rays closer than this to a surface's line are treated as parallel to it (no hit).
 const PARALLEL_EPSILON: f64 = 1e-12;
 
-impl Scene {
+impl Slice {
     /// The nearest surface a ray from `origin` in direction `angle_deg` meets.
     ///
     /// `angle_deg` is measured in the cross-section from +y towards +z (90° = straight up).
@@ -182,11 +207,63 @@ impl Scene {
                     range_m,
                     remission: surface.remission,
                     kind: surface.kind,
+                    incidence_cos: incidence_cos(dy, dz, surface),
+                });
+            }
+        }
+        for arc in &self.arcs {
+            let Some((range_m, cos)) = intersect_arc(origin, dy, dz, arc) else {
+                continue;
+            };
+            if best.is_none_or(|b| range_m < b.range_m) {
+                best = Some(Hit {
+                    range_m,
+                    remission: arc.remission,
+                    kind: arc.kind,
+                    incidence_cos: cos,
                 });
             }
         }
         best
     }
+}
+
+/// |cos| of the incidence angle of the unit ray (dy, dz) on a segment.
+fn incidence_cos(dy: f64, dz: f64, surface: &Surface) -> f64 {
+    let (ey, ez) = (
+        surface.to.y_m - surface.from.y_m,
+        surface.to.z_m - surface.from.z_m,
+    );
+    let len = ey.hypot(ez);
+    if len == 0.0 {
+        return 1.0;
+    }
+    // Normal (−ez, ey)/len; cos = |d·n|.
+    ((-ez * dy + ey * dz) / len).abs()
+}
+
+/// Nearest hit ahead of the unit ray on an arc: distance and |cos| of incidence.
+fn intersect_arc(origin: Point, dy: f64, dz: f64, arc: &ArcSurface) -> Option<(f64, f64)> {
+    // |o + t·d − c|² = r²  →  t² + 2t(w·d) + |w|² − r² = 0 with w = o − c.
+    let (wy, wz) = (origin.y_m - arc.centre.y_m, origin.z_m - arc.centre.z_m);
+    let b = wy * dy + wz * dz;
+    let c = wy * wy + wz * wz - arc.radius_m * arc.radius_m;
+    let disc = b * b - c;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    [-b - root, -b + root]
+        .into_iter()
+        .filter(|&t| t > 0.0)
+        .find_map(|t| {
+            let (py, pz) = (wy + t * dy, wz + t * dz);
+            let a = pz.atan2(py).to_degrees();
+            let within = (arc.from_deg..=arc.to_deg).contains(&a)
+                || (arc.from_deg..=arc.to_deg).contains(&(a + 360.0))
+                || (arc.from_deg..=arc.to_deg).contains(&(a - 360.0));
+            within.then(|| (t, ((py * dy + pz * dz) / arc.radius_m).abs()))
+        })
 }
 
 /// Distance along the unit ray (dy, dz) from `origin` to the segment, if it is hit ahead.
@@ -219,14 +296,14 @@ mod tests {
     #[test]
     fn straight_up_meets_the_ceiling_at_its_height_above_the_scanner() {
         let road = FlatRoad::default();
-        let hit = road.scene().cast(scanner(), 90.0).unwrap();
+        let hit = road.slice().cast(scanner(), 90.0).unwrap();
         assert_eq!(hit.kind, SurfaceKind::Ceiling);
         assert!((hit.range_m - (road.ceiling_height_m - H_M)).abs() < 1e-12);
     }
 
     #[test]
     fn oblique_rays_to_the_road_are_h_over_cos_offset() {
-        let scene = FlatRoad::default().scene();
+        let scene = FlatRoad::default().slice();
         for offset_deg in [0.0_f64, 10.0, 25.0, 44.0, -30.0] {
             let hit = scene.cast(scanner(), 270.0 + offset_deg).unwrap();
             let expected = H_M / offset_deg.to_radians().cos();
@@ -240,7 +317,7 @@ mod tests {
     #[test]
     fn horizontal_rays_meet_the_walls() {
         let road = FlatRoad::default();
-        let scene = road.scene();
+        let scene = road.slice();
         let right = scene.cast(scanner(), 0.0).unwrap();
         let left = scene.cast(scanner(), 180.0).unwrap();
         assert_eq!(right.kind, SurfaceKind::Wall);
@@ -251,7 +328,7 @@ mod tests {
     #[test]
     fn a_ray_aimed_at_a_line_centre_sees_paint_and_beside_it_asphalt() {
         let road = FlatRoad::default();
-        let scene = road.scene();
+        let scene = road.slice();
         let origin = Point { y_m: 0.0, z_m: H_M };
         for centre in road.line_centres_m() {
             let aim = |y: f64| (-H_M).atan2(y - origin.y_m).to_degrees();
@@ -265,7 +342,7 @@ mod tests {
 
     #[test]
     fn a_ray_from_outside_pointing_away_hits_nothing() {
-        let scene = FlatRoad::default().scene();
+        let scene = FlatRoad::default().slice();
         let outside = Point {
             y_m: 0.0,
             z_m: 10.0,

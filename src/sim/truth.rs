@@ -1,0 +1,273 @@
+//! Ground truth of an emulated run, computed from the scene geometry alone (never from the
+//! emulated scans): clearance per structure and lane, the cross-section by chainage, the
+//! surface markings, IRI of the true wheel-path profiles, and the true trajectory at 100 Hz.
+//! Schema: `samples/scenes/truth.schema.json`; keys documented in `samples/scenes/README.md`.
+
+use serde::Serialize;
+
+use super::scene::markings::MarkingKind;
+use super::scene::structures::{Structure, StructureKind};
+use super::sensors::gps::geodetic_from_enu;
+use super::world::WorldModel;
+use crate::iri::{simulate, IriConfig};
+
+/// Schema identifier written into every truth file.
+pub const SCHEMA: &str = "roadscan-sim-truth/1";
+/// Trajectory rate of the truth, Hz.
+pub const TRAJECTORY_HZ: f64 = 100.0;
+/// Clearance search grid: along the road, m, and across, m (feature centres and edges are
+/// searched exactly in addition, so the grid only has to catch smooth minima).
+pub const CLEARANCE_STEP_S_M: f64 = 0.2;
+pub const CLEARANCE_STEP_U_M: f64 = 0.01;
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LaneClearance {
+    /// Numbered from the left, from 1.
+    pub lane: u32,
+    pub min_clearance_m: f64,
+    /// From the structure's entrance, m.
+    pub chainage_m: f64,
+    pub offset_from_left_border_m: f64,
+    pub vehicle_lane: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StructureTruth {
+    pub name: String,
+    pub kind: StructureKind,
+    /// Entrance chainage on the route, m.
+    pub from_m: f64,
+    pub length_m: f64,
+    /// Clearance on the signs before it, m, if the scene states one.
+    pub marked_clearance_m: Option<f64>,
+    pub lanes: Vec<LaneClearance>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LineTruth {
+    pub centre_m: f64,
+    pub width_m: f64,
+    pub style: super::scene::cross_section::LineStyle,
+    pub remission: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CurbTruth {
+    pub face_m: f64,
+    pub height_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SectionTruth {
+    pub from_m: f64,
+    pub to_m: f64,
+    pub lane_count: u32,
+    /// `[from, to]` offsets of each lane from the left border, m.
+    pub lanes: Vec<[f64; 2]>,
+    pub lines: Vec<LineTruth>,
+    pub curbs: Vec<CurbTruth>,
+    pub right_border_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MarkingTruth {
+    pub name: String,
+    pub kind: MarkingKind,
+    pub text: String,
+    pub fade: f64,
+    pub remission: f64,
+    pub from_m: f64,
+    pub to_m: f64,
+    pub offset_from_m: f64,
+    pub offset_to_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IriSegment {
+    pub from_m: f64,
+    pub to_m: f64,
+    pub iri_m_per_km: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WheelPathIri {
+    /// Offset of the path from the left border at the start, m.
+    pub offset_m: f64,
+    pub iri_m_per_km: f64,
+    pub per_10m: Vec<IriSegment>,
+    pub per_100m: Vec<IriSegment>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IriTruth {
+    pub interval_m: f64,
+    pub left: WheelPathIri,
+    pub right: WheelPathIri,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PoseTruth {
+    pub t_ns: u64,
+    pub chainage_m: f64,
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub height_m: f64,
+    pub east_m: f64,
+    pub north_m: f64,
+    pub up_m: f64,
+    pub velocity_enu_mps: [f64; 3],
+    pub roll_deg: f64,
+    pub pitch_deg: f64,
+    pub yaw_deg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OutageTruth {
+    pub from_m: f64,
+    pub to_m: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Truth {
+    pub schema: &'static str,
+    pub scene: String,
+    pub seed: u64,
+    pub start_utc: String,
+    pub duration_s: f64,
+    pub route_length_m: f64,
+    pub vehicle_lane: u32,
+    pub structures: Vec<StructureTruth>,
+    pub sections: Vec<SectionTruth>,
+    pub markings: Vec<MarkingTruth>,
+    pub iri: Option<IriTruth>,
+    /// Chainage ranges without GPS fix (outage zones and tunnels).
+    pub gps_outages: Vec<OutageTruth>,
+    pub trajectory: Vec<PoseTruth>,
+}
+
+impl Truth {
+    pub fn compute(m: &WorldModel) -> Truth {
+        let scene = &m.scene;
+        let structures = scene.structures.iter().map(|st| structure_truth(m, st)).collect();
+        let len = scene.length_m();
+        let sections = scene
+            .cross_section
+            .iter()
+            .enumerate()
+            .map(|(i, cs)| {
+                let l = cs.layout();
+                let to_m = scene.cross_section.get(i + 1).map_or(len, |n| n.from_m);
+                SectionTruth {
+                    from_m: cs.from_m,
+                    to_m,
+                    lane_count: cs.lanes,
+                    lanes: l.lanes.iter().map(|&(a, b)| [a, b]).collect(),
+                    lines: l.lines.iter().map(|x| LineTruth { centre_m: x.centre_m, width_m: x.width_m, style: x.style, remission: cs.line_remission() }).collect(),
+                    curbs: l.curbs.iter().map(|c| CurbTruth { face_m: c.face_m, height_m: c.height_m }).collect(),
+                    right_border_m: l.right_border_m,
+                }
+            })
+            .collect();
+        let markings = scene
+            .markings
+            .iter()
+            .map(|mk| {
+                let (s0, s1, u0, u1) = mk.bounds();
+                MarkingTruth { name: mk.name.clone(), kind: mk.kind, text: mk.text.clone(), fade: mk.fade, remission: mk.effective_remission(), from_m: s0, to_m: s1, offset_from_m: u0, offset_to_m: u1 }
+            })
+            .collect();
+        let mut gps_outages: Vec<OutageTruth> = scene.gps_outages.iter().map(|o| OutageTruth { from_m: o.from_m, to_m: o.to_m }).collect();
+        gps_outages.extend(scene.structures.iter().filter(|s| s.kind == StructureKind::Tunnel).map(|s| OutageTruth { from_m: s.from_m, to_m: s.from_m + s.length_m }));
+        Truth {
+            schema: SCHEMA,
+            scene: scene.name.clone(),
+            seed: m.seed,
+            start_utc: scene.start_utc.clone(),
+            duration_s: m.duration_s(),
+            route_length_m: len,
+            vehicle_lane: scene.vehicle.lane,
+            structures,
+            sections,
+            markings,
+            iri: iri_truth(m),
+            gps_outages,
+            trajectory: trajectory(m),
+        }
+    }
+}
+
+/// Minimum clearance of each lane under `st`, by dense sampling of the geometry.
+pub fn structure_truth(m: &WorldModel, st: &Structure) -> StructureTruth {
+    let scene = &m.scene;
+    let layout = scene.section_at(st.from_m + st.length_m / 2.0).layout();
+    let mut ss: Vec<f64> = (0..=(st.length_m / CLEARANCE_STEP_S_M).floor() as usize).map(|k| k as f64 * CLEARANCE_STEP_S_M).collect();
+    ss.extend(st.candidate_chainages());
+    ss.sort_by(f64::total_cmp);
+    ss.dedup();
+    let lanes = layout
+        .lanes
+        .iter()
+        .enumerate()
+        .map(|(i, &(a, b))| {
+            let mut us: Vec<f64> = (0..=((b - a) / CLEARANCE_STEP_U_M).round() as usize).map(|k| (a + k as f64 * CLEARANCE_STEP_U_M).min(b)).collect();
+            us.extend(st.candidate_offsets(a, b));
+            us.sort_by(f64::total_cmp);
+            us.dedup();
+            let mut best = (f64::INFINITY, 0.0, a);
+            for &s in &ss {
+                for &u in &us {
+                    if let Some(z) = st.underside(s, u) {
+                        let c = z - m.ground.z_m(scene, st.from_m + s, u);
+                        if c < best.0 {
+                            best = (c, s, u);
+                        }
+                    }
+                }
+            }
+            let lane = i as u32 + 1;
+            LaneClearance { lane, min_clearance_m: best.0, chainage_m: best.1, offset_from_left_border_m: best.2, vehicle_lane: lane == scene.vehicle.lane }
+        })
+        .collect();
+    StructureTruth { name: st.name.clone(), kind: st.kind, from_m: st.from_m, length_m: st.length_m, marked_clearance_m: st.marked_clearance_m, lanes }
+}
+
+fn iri_truth(m: &WorldModel) -> Option<IriTruth> {
+    let p = &m.ground.paths;
+    let end = m.scene.length_m();
+    let (ul, ur) = m.ground.path_offsets(&m.scene, 0.0);
+    let path = |heights: &[f64], offset_m| -> Option<WheelPathIri> {
+        let run = simulate(heights, p.interval_m, &IriConfig::default()).ok()?;
+        let seg = |len| -> Option<Vec<IriSegment>> {
+            Some(run.segments(len, 0.0, end).ok()?.into_iter().map(|s| IriSegment { from_m: s.start_m, to_m: s.end_m, iri_m_per_km: s.iri_m_per_km }).collect())
+        };
+        Some(WheelPathIri { offset_m, iri_m_per_km: run.iri_m_per_km(), per_10m: seg(10.0)?, per_100m: seg(100.0)? })
+    };
+    Some(IriTruth { interval_m: p.interval_m, left: path(&p.left_mm, ul)?, right: path(&p.right_mm, ur)? })
+}
+
+fn trajectory(m: &WorldModel) -> Vec<PoseTruth> {
+    let n = (m.duration_s() * TRAJECTORY_HZ).floor() as usize;
+    (0..=n)
+        .map(|k| {
+            let t = k as f64 / TRAJECTORY_HZ;
+            let st = m.trajectory.at(t);
+            let (lat, lon, h) = geodetic_from_enu(&m.scene.origin, st.position_enu_m);
+            let [e, n_, u] = st.position_enu_m;
+            PoseTruth {
+                t_ns: m.t0_ns + (t * 1e9).round() as u64,
+                chainage_m: st.s_m,
+                lat_deg: lat,
+                lon_deg: lon,
+                height_m: h,
+                east_m: e,
+                north_m: n_,
+                up_m: u,
+                velocity_enu_mps: st.velocity_enu_mps,
+                roll_deg: st.roll_rad.to_degrees(),
+                pitch_deg: st.pitch_rad.to_degrees(),
+                yaw_deg: st.yaw_rad.to_degrees(),
+            }
+        })
+        .collect()
+}
+
