@@ -4,6 +4,7 @@ mod decode;
 mod lms;
 mod lms_json;
 mod sim;
+mod sim_scene;
 
 use std::process::ExitCode;
 
@@ -25,7 +26,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run the sensor emulator (LMS111 and LMS400 over TCP).
+    /// Run the sensor emulator: LMS111/LMS400 over TCP; with --scene also GPS, IMU, odometer.
     Sim(sim::Args),
     /// Talk to a SICK scanner from the shell: identity, configuration, scans, streaming.
     Lms(lms::Args),

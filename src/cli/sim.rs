@@ -20,24 +20,49 @@ const DEFAULT_LMS400: &str = "127.0.0.1:2112";
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
+
     /// Emulate an LMS111 listening on ADDR (repeatable; port 0 picks a free port).
     #[arg(long, value_name = "ADDR")]
-    lms111: Vec<SocketAddr>,
+    pub(super) lms111: Vec<SocketAddr>,
     /// Emulate an LMS400 listening on ADDR (repeatable).
     #[arg(long, value_name = "ADDR")]
-    lms400: Vec<SocketAddr>,
+    pub(super) lms400: Vec<SocketAddr>,
     /// Emulator configuration (scanners, mounts, scene), e.g. samples/sim.toml.
     #[arg(long, value_name = "PATH")]
-    config: Option<PathBuf>,
+    pub(super) config: Option<PathBuf>,
     /// Seed of the range noise (overrides the configuration's).
     #[arg(long)]
-    seed: Option<u64>,
+    pub(super) seed: Option<u64>,
     /// Exact ranges: no noise.
     #[arg(long)]
-    no_noise: bool,
+    pub(super) no_noise: bool,
+    /// Drive a simulated vehicle through this scene (samples/scenes/*.toml): LMS over TCP,
+    /// GPS/IMU/odometer over pseudo-terminals, paced in real time, looping the route.
+    #[arg(long, value_name = "SCENE.toml")]
+    pub(super) scene: Option<PathBuf>,
+    /// Write the scene's ground truth (JSON, samples/scenes/truth.schema.json); without
+    /// --out, write it and exit.
+    #[arg(long, value_name = "FILE", requires = "scene")]
+    pub(super) truth: Option<PathBuf>,
+    /// Record the emulated survey to a run file instead of serving it.
+    #[arg(long, value_name = "RUN.mcap", requires = "scene")]
+    pub(super) out: Option<PathBuf>,
+    /// Sensor mounting and error models (TOML, see roadscan::sim::SimSettings).
+    #[arg(long, value_name = "FILE", requires = "scene")]
+    pub(super) settings: Option<PathBuf>,
+    /// Multiply every modelled noise and error (2 = noise doubled, 0 = exact).
+    #[arg(long, value_name = "F", requires = "scene")]
+    pub(super) noise_scale: Option<f64>,
+    /// Where to write the live emulator's state (pty paths, addresses) as JSON; default
+    /// $XDG_RUNTIME_DIR/roadscan/sim.json, else /tmp/roadscan-sim-$UID.json.
+    #[arg(long, value_name = "FILE", requires = "scene")]
+    pub(super) state: Option<PathBuf>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    if let Some(scene) = &args.scene {
+        return super::sim_scene::run(&args, scene);
+    }
     let config = build_config(&args)?;
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -48,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn build_config(args: &Args) -> anyhow::Result<SimConfig> {
+pub(super) fn build_config(args: &Args) -> anyhow::Result<SimConfig> {
     let mut config = match &args.config {
         Some(path) => SimConfig::load(path)?,
         None => SimConfig {
@@ -112,7 +137,7 @@ async fn serve(config: SimConfig) -> anyhow::Result<()> {
 }
 
 /// Resolves on Ctrl-C or SIGTERM.
-async fn wait_for_stop() -> anyhow::Result<()> {
+pub(super) async fn wait_for_stop() -> anyhow::Result<()> {
     #[cfg(unix)]
     {
         let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())

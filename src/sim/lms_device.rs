@@ -24,6 +24,7 @@ use super::lms_telegrams::{lmd_scan, lms400_scan};
 use super::noise::Noise;
 use super::pacing::{Pacer, Tick};
 use super::slice::Slice;
+use super::world_source::WorldSource;
 use crate::sensors::lms::command::{CommandError, Request};
 use crate::sensors::lms::config::ScanConfig;
 use crate::sensors::lms::device::{validate, Model, SettingsError, LMS111_PAIRS};
@@ -58,6 +59,13 @@ impl EmulatedLms {
             model,
             device: Mutex::new(Device::new(model, config.mount(), scene, noise, boot)),
         }
+    }
+
+    /// A scanner powered on at `boot` on the simulated vehicle of `world`.
+    pub fn in_world(config: &ScannerConfig, world: WorldSource, seed: u64, boot: Instant) -> Self {
+        let lms = Self::new(config, Slice::default(), seed, boot);
+        lms.lock().world = Some(world);
+        lms
     }
 
     pub fn model(&self) -> Model {
@@ -292,7 +300,7 @@ impl Session {
                 Reply::ScanDataSubscription { enabled: *enabled }
             }
             Request::PollScan => {
-                let beams = dev.measure();
+                let beams = dev.measure(now);
                 let counter = self.next_counter(0);
                 let scan = lmd_scan(&dev, &beams, counter, now, now);
                 Reply::Scan {
@@ -426,7 +434,7 @@ impl Session {
         if self.stream == Some(Stream::Lmd) && !index.is_multiple_of(every) {
             return;
         }
-        let beams = dev.measure();
+        let beams = dev.measure(due);
         match self.stream {
             Some(Stream::Lmd) => {
                 let dialect = self.chosen_dialect.unwrap_or(self.last_dialect);

@@ -9,6 +9,7 @@ use std::time::Instant;
 use super::noise::Noise;
 use super::raycast::{self, Mount, WorkingRange};
 use super::slice::Slice;
+use super::world_source::WorldSource;
 use crate::sensors::lms::command::{
     AUTHORIZED_CLIENT_HASH, LEVEL_AUTHORIZED_CLIENT, LEVEL_SERVICE, SERVICE_HASH,
 };
@@ -107,6 +108,8 @@ pub struct Device {
     pub boot: Instant,
     pub serial_number: u32,
     pub state: DeviceState,
+    /// When set, scans come from the simulated vehicle in a scene instead of `scene`.
+    pub world: Option<WorldSource>,
 }
 
 impl Device {
@@ -125,6 +128,7 @@ impl Device {
                 Model::Lms111 => LMS111_SERIAL_NUMBER,
                 Model::Lms400 => LMS400_SERIAL_NUMBER,
             },
+            world: None,
             state: DeviceState {
                 access_level: 0,
                 host_cola_b: true,
@@ -212,9 +216,19 @@ impl Device {
         (start, scan.angular_step_1e4deg, count)
     }
 
-    /// Measures one scan of the scene with the current configuration.
-    pub fn measure(&mut self) -> BeamValues {
+    /// Measures one scan of the scene with the current configuration, taken at `at`.
+    pub fn measure(&mut self, at: Instant) -> BeamValues {
         let (start, step, count) = self.beam_grid();
+        if let Some(world) = &self.world {
+            let (distance_mm, remission) = world.measure(
+                at,
+                f64::from(start) / ANGLE_UNITS_PER_DEG,
+                f64::from(step) / ANGLE_UNITS_PER_DEG,
+                count,
+                &mut self.state.noise,
+            );
+            return BeamValues { start_angle_1e4deg: start, step_tenmdeg: step, distance_mm, remission };
+        }
         let samples = raycast::scan(
             &self.scene,
             &self.mount,
@@ -281,7 +295,7 @@ mod tests {
             ..LMS111_DEFAULT_SCAN
         };
         d.apply_scan(quarter, Instant::now());
-        let beams = d.measure();
+        let beams = d.measure(Instant::now());
         assert_eq!(beams.distance_mm.len(), 1081);
         // Beam 540 points straight up at the 5 m ceiling from 2.3 m.
         assert_eq!(beams.distance_mm[540], 2700);
@@ -308,7 +322,7 @@ mod tests {
             },
             Instant::now(),
         );
-        let beams = d.measure();
+        let beams = d.measure(Instant::now());
         // 70° / 0.3636° = 192.5 → beams 0…192.
         assert_eq!(beams.distance_mm.len(), 193);
         let h_mm = (crate::sim::config::FRAME_HEIGHT_M

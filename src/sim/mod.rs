@@ -7,6 +7,7 @@ pub mod lms_state;
 pub mod lms_telegrams;
 pub mod noise;
 pub mod pacing;
+pub mod pty;
 pub mod raycast;
 pub mod scene;
 pub mod sensors;
@@ -16,6 +17,7 @@ pub mod slice;
 pub mod truth;
 pub mod vehicle;
 pub mod world;
+pub mod world_source;
 
 pub use scene::{Scene, SceneError};
 pub use settings::SimSettings;

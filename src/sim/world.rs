@@ -76,7 +76,7 @@ pub struct SensorBytes {
 }
 
 /// Everything fixed about a run: scene, road, trajectory. Shared by the live LMS servers.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct WorldModel {
     pub scene: Scene,
     pub route: Route,

@@ -1,0 +1,172 @@
+//! `roadscan sim --scene S`: a simulated vehicle in a scene. With `--truth` (and no `--out`)
+//! writes the ground truth and exits; otherwise serves it live: LMS111/LMS400 over TCP,
+//! GPS/IMU/odometer over pseudo-terminals, paced in real time, the vehicle looping the route.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::{bail, Context as _};
+use roadscan::sim::config::{ScannerConfig, ScannerModel};
+use roadscan::sim::lms_device::EmulatedLms;
+use roadscan::sim::pty::Pty;
+use roadscan::sim::server::LmsServer;
+use roadscan::sim::world_source::WorldSource;
+use roadscan::sim::{Scene, SimSensor, SimSettings, World, WorldModel};
+use tracing::{info, warn};
+
+use super::sim::{wait_for_stop, Args};
+
+/// Default addresses (as without a scene): loopback, the SICK ports 2111 / 2112.
+const DEFAULT_LMS111: &str = "127.0.0.1:2111";
+const DEFAULT_LMS400: &str = "127.0.0.1:2112";
+
+pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
+    let scene = Scene::load(scene_path)?;
+    let mut settings = match &args.settings {
+        Some(p) => SimSettings::load(p)?,
+        None => SimSettings::default(),
+    };
+    if let Some(k) = args.noise_scale {
+        settings.noise_scale = k;
+    }
+    if args.no_noise {
+        settings.noise_scale = 0.0;
+    }
+    settings.validate()?;
+    let seed = args.seed.unwrap_or(1);
+    if args.out.is_some() {
+        bail!("--out (recording the emulated survey to MCAP) comes with the recorder (branch `recorder`); this build can only --truth or serve live");
+    }
+    if let Some(truth_path) = &args.truth {
+        let world = World::new(scene, &settings, seed)?;
+        write_truth(&world, truth_path)?;
+        println!("truth of {:.1} s written to {}", world.duration_s(), truth_path.display());
+        return Ok(ExitCode::SUCCESS);
+    }
+    serve_live(args, scene, settings, seed)
+}
+
+fn write_truth(world: &World, path: &Path) -> anyhow::Result<()> {
+    let mut text = serde_json::to_vec(&world.truth()).context("cannot serialise the truth")?;
+    text.push(b'\n');
+    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Default state file: `$XDG_RUNTIME_DIR/roadscan/sim.json`, else `/tmp/roadscan-sim-$UID.json`.
+pub fn default_state_path() -> PathBuf {
+    match std::env::var_os("XDG_RUNTIME_DIR") {
+        Some(dir) if !dir.is_empty() => PathBuf::from(dir).join("roadscan").join("sim.json"),
+        // SAFETY: getuid has no preconditions and cannot fail.
+        _ => PathBuf::from(format!("/tmp/roadscan-sim-{}.json", unsafe { libc::getuid() })),
+    }
+}
+
+fn serve_live(args: &Args, scene: Scene, settings: SimSettings, seed: u64) -> anyhow::Result<ExitCode> {
+    let wall_ns = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0);
+    let mut model = WorldModel::new(scene, &settings, seed)?;
+    // Live: the simulated clock starts now, so NMEA and Xsens UTC read the real time.
+    model.t0_ns = wall_ns;
+    // The LMS are served by the TCP emulators; the pty stream carries the serial sensors only.
+    model.settings.lms111.enabled = false;
+    model.settings.lms400.enabled = false;
+    let model = Arc::new(model);
+    let start = Instant::now();
+    let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().context("cannot start the async runtime")?;
+    runtime.block_on(async {
+        let k = settings.noise_scale;
+        let mut servers = Vec::new();
+        let mut lms_state = Vec::new();
+        let pick = |given: &[std::net::SocketAddr], default: &str| -> anyhow::Result<Vec<std::net::SocketAddr>> {
+            Ok(if given.is_empty() { vec![default.parse()?] } else { given.to_vec() })
+        };
+        let lms111 = pick(&args.lms111, DEFAULT_LMS111)?;
+        let lms400 = pick(&args.lms400, DEFAULT_LMS400)?;
+        let all = lms111.iter().map(|a| (ScannerModel::Lms111, *a, settings.lms111)).chain(lms400.iter().map(|a| (ScannerModel::Lms400, *a, settings.lms400)));
+        for (i, (kind, addr, scanner)) in all.enumerate() {
+            let mut cfg = ScannerConfig::new(kind, addr);
+            cfg.noise_sigma_mm = Some(scanner.sigma_mm * k);
+            let source = WorldSource { model: Arc::clone(&model), scanner, start };
+            let device = Arc::new(EmulatedLms::in_world(&cfg, source, seed.wrapping_add(i as u64), start));
+            let server = LmsServer::spawn(addr, device).await.with_context(|| format!("cannot listen on {addr} ({kind:?})"))?;
+            println!("{kind:?} listening on {}", server.local_addr());
+            lms_state.push((kind, server.local_addr()));
+            servers.push(server);
+        }
+        let mut ptys = Vec::new();
+        for sensor in [SimSensor::Gps, SimSensor::Imu, SimSensor::Odometer] {
+            let pty = Pty::open()?;
+            println!("{} on {}", sensor.name(), pty.path().display());
+            ptys.push((sensor, pty));
+        }
+        let state_path = args.state.clone().unwrap_or_else(default_state_path);
+        let state = serde_json::json!({
+            "pid": std::process::id(),
+            "scene": model.scene.name,
+            "seed": seed,
+            "started_utc_ns": wall_ns,
+            "route_duration_s": model.duration_s(),
+            "lms111": lms_state.iter().filter(|x| x.0 == ScannerModel::Lms111).map(|x| x.1.to_string()).collect::<Vec<_>>(),
+            "lms400": lms_state.iter().filter(|x| x.0 == ScannerModel::Lms400).map(|x| x.1.to_string()).collect::<Vec<_>>(),
+            "gps": ptys[0].1.path(),
+            "imu": ptys[1].1.path(),
+            "odometer": ptys[2].1.path(),
+        });
+        if let Some(dir) = state_path.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        std::fs::write(&state_path, serde_json::to_vec_pretty(&state)?).with_context(|| format!("cannot write {}", state_path.display()))?;
+        println!("state in {}", state_path.display());
+        let stop = Arc::new(AtomicBool::new(false));
+        let pacer = {
+            let (model, stop) = (Arc::clone(&model), Arc::clone(&stop));
+            std::thread::spawn(move || pace(&model, start, ptys, &stop))
+        };
+        wait_for_stop().await?;
+        info!("stopping the emulator");
+        stop.store(true, Ordering::Relaxed);
+        if pacer.join().is_err() {
+            warn!("pty pacing thread panicked");
+        }
+        for server in servers {
+            server.shutdown().await;
+        }
+        let _ = std::fs::remove_file(&state_path);
+        anyhow::Ok(())
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Sends each serial sensor's bytes when the real clock reaches their simulated time; loops
+/// the route with the clock running on.
+fn pace(model: &Arc<WorldModel>, start: Instant, mut ptys: Vec<(SimSensor, Pty)>, stop: &AtomicBool) {
+    let dur_ns = (model.duration_s() * 1e9) as u64;
+    let base_ns = model.t0_ns;
+    for lap in 0u64.. {
+        let mut m = (**model).clone();
+        m.t0_ns = base_ns + lap * dur_ns.max(1);
+        for msg in World::from_model(Arc::new(m)) {
+            let due = start + Duration::from_nanos(msg.t_ns - base_ns);
+            loop {
+                if stop.load(Ordering::Relaxed) {
+                    let dropped: u64 = ptys.iter().map(|p| p.1.dropped_bytes).sum();
+                    info!(dropped, "pty streams stopped");
+                    return;
+                }
+                let now = Instant::now();
+                if now >= due {
+                    break;
+                }
+                std::thread::sleep((due - now).min(Duration::from_millis(50)));
+            }
+            if let Some((_, pty)) = ptys.iter_mut().find(|p| p.0 == msg.sensor) {
+                pty.send(&msg.bytes);
+            }
+        }
+        if dur_ns == 0 {
+            return;
+        }
+    }
+}
