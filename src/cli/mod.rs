@@ -8,6 +8,7 @@ mod record;
 mod recover;
 mod sim;
 mod status;
+mod sim_scene;
 
 use std::process::ExitCode;
 
@@ -29,7 +30,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run the sensor emulator (LMS111 and LMS400 over TCP).
+    /// Run the sensor emulator: LMS111/LMS400 over TCP; with --scene also GPS, IMU, odometer.
     Sim(sim::Args),
     /// Talk to a SICK scanner from the shell: identity, configuration, scans, streaming.
     Lms(lms::Args),
