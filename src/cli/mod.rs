@@ -7,8 +7,8 @@ mod lms_json;
 mod record;
 mod recover;
 mod sim;
-mod status;
 mod sim_scene;
+mod status;
 
 use std::process::ExitCode;
 

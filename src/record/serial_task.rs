@@ -99,6 +99,10 @@ pub fn run(ctx: SerialContext) {
                 continue;
             }
         };
+        // Bytes queued before the device was opened have no honest receive time.
+        if let Err(e) = serialport::SerialPort::clear(&port, serialport::ClearBuffer::Input) {
+            warn!(sensor = %name, %e, "cannot discard stale input");
+        }
         info!(sensor = %name, device = %shown, "serial device open");
         ctx.shared
             .with_sensor(ctx.index, |s| s.source = shown.clone());

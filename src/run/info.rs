@@ -17,6 +17,8 @@ use crate::sensors::lms::client::LossCounter;
 
 /// An interval longer than this many nominal periods counts as a gap.
 pub const GAP_PERIODS: f64 = 5.0;
+/// Shortest gap counted on a channel without a configured rate, s.
+pub const UNCONFIGURED_GAP_MIN_S: f64 = 1.5;
 /// Events listed in full (the count covers all).
 pub const MAX_EVENTS_LISTED: usize = 200;
 
@@ -196,13 +198,17 @@ fn finish_channel(a: Acc) -> Option<ChannelSummary> {
         s.lost = Some(loss.lost);
         s.counter_restarts = Some(loss.restarts);
     }
-    let nominal_s = s
-        .configured_rate_hz
-        .filter(|hz| *hz > 0.0)
-        .map(|hz| 1.0 / hz)
-        .or(s.rate_hz.filter(|hz| *hz > 0.0).map(|hz| 1.0 / hz));
-    if let Some(period_s) = nominal_s {
-        let limit_ns = (period_s * GAP_PERIODS * 1e9) as u64;
+    // The configured rate when known; else the mean rate, which for bursty sensors (a GPS
+    // sending its sentences per epoch back to back) is no period, hence the floor.
+    let limit_s = match s.configured_rate_hz.filter(|hz| *hz > 0.0) {
+        Some(hz) => Some(GAP_PERIODS / hz),
+        None => s
+            .rate_hz
+            .filter(|hz| *hz > 0.0)
+            .map(|hz| (GAP_PERIODS / hz).max(UNCONFIGURED_GAP_MIN_S)),
+    };
+    if let Some(limit_s) = limit_s {
+        let limit_ns = (limit_s * 1e9) as u64;
         s.gaps = a.intervals.iter().filter(|&&d| d > limit_ns).count() as u64;
     }
     s.longest_interval_s = a.intervals.iter().max().map(|&d| d as f64 * 1e-9);

@@ -145,6 +145,9 @@ pub struct ClockTracker {
     since_fit: usize,
 }
 
+/// A sensor clock stepping back by more than this is a restart (ns).
+const RESTART_STEP_BACK_NS: i128 = 1_000_000_000;
+
 /// Refit after this many new samples (a fit over 8192 samples costs ≈ 0.3 ms).
 const REFIT_EVERY: usize = 64;
 
@@ -160,8 +163,13 @@ impl ClockTracker {
     }
 
     pub fn add(&mut self, sensor_ns: i128, host_ns: i128) {
-        if self.window.back().is_some_and(|&(s, _)| sensor_ns <= s) {
-            // A clock that stepped back (sensor restart): start over.
+        if self
+            .window
+            .back()
+            .is_some_and(|&(s, _)| sensor_ns < s - RESTART_STEP_BACK_NS)
+        {
+            // A clock that stepped back (sensor restart): start over. Equal or slightly
+            // earlier times are normal: a GPS names one epoch in several sentences.
             self.window.clear();
             self.fit = None;
         }
@@ -267,9 +275,12 @@ mod tests {
     fn tracker_restarts_when_the_sensor_clock_steps_back() {
         let mut t = ClockTracker::new("lms111");
         for i in 0..100 {
-            t.add(i * 1_000_000, i * 1_000_000 + 7_000);
+            t.add(i * 100_000_000, i * 100_000_000 + 7_000);
         }
         assert!((t.fit().unwrap().offset_ns - 7_000.0).abs() < 1.0);
+        // The same epoch again (several GPS sentences per fix) is no restart.
+        t.add(99 * 100_000_000, 99 * 100_000_000 + 9_000);
+        assert!(t.fit().is_some());
         t.add(0, 500);
         assert!(t.fit().is_none());
     }
