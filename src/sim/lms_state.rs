@@ -227,12 +227,7 @@ impl Device {
                 count,
                 &mut self.state.noise,
             );
-            return BeamValues {
-                start_angle_1e4deg: start,
-                step_tenmdeg: step,
-                distance_mm,
-                remission,
-            };
+            return BeamValues { start_angle_1e4deg: start, step_tenmdeg: step, distance_mm, remission };
         }
         let samples = raycast::scan(
             &self.scene,
