@@ -12,6 +12,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use record_support::*;
+use roadscan::control::{ControlClient, Request};
 use roadscan::run::{read_run, RunItem};
 
 const GARBAGE: &[u8] = b"\x00\xff\x13 line noise \xfe";
@@ -46,7 +47,7 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
     let survey = survey(&dir, port, Some(&pty.path));
     let out = dir.join("run.mcap");
     let socket = dir.join("ctl").join("control.sock");
-    let rec = record_cmd(&survey, &out, &socket, 3.0).spawn().unwrap();
+    let rec = record_cmd(&survey, &out, &socket, 4.0).spawn().unwrap();
     wait_for(&socket, Duration::from_secs(5));
     std::thread::sleep(Duration::from_millis(1500));
 
@@ -77,6 +78,35 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
         .status()
         .unwrap();
     assert!(ev.success());
+    // Subscribe at 10 Hz: three status lines arrive within half a second or so.
+    let mut sub = ControlClient::connect(&socket).unwrap();
+    sub.send(&Request::Subscribe { rate_hz: 10.0 }).unwrap();
+    let t0 = std::time::Instant::now();
+    for _ in 0..3 {
+        assert_eq!(sub.next_answer().unwrap()["type"], "status");
+    }
+    assert!(
+        t0.elapsed() < Duration::from_millis(900),
+        "{:?}",
+        t0.elapsed()
+    );
+    drop(sub);
+    // Reconfigure the scanner: refused when invalid, applied when valid.
+    let mut ctl = ControlClient::connect(&socket).unwrap();
+    let bad = ctl.request(&Request::Reconfigure {
+        scanner: "lms111".into(),
+        frequency_hz: 25.0,
+        resolution_deg: 0.5,
+    });
+    assert!(bad.is_err(), "25 Hz/0.5° is no LMS111 pair");
+    let ok = ctl
+        .request(&Request::Reconfigure {
+            scanner: "lms111".into(),
+            frequency_hz: 25.0,
+            resolution_deg: 0.25,
+        })
+        .unwrap();
+    assert_eq!(ok["type"], "ok", "{ok}");
     // … another user cannot even connect (directory 0700, socket 0600).
     let dir_mode = std::fs::metadata(socket.parent().unwrap())
         .unwrap()
