@@ -36,7 +36,7 @@ pub struct ChannelSummary {
     /// Telegrams missing by the sensor's counter; `None` where the protocol has none.
     pub lost: Option<u64>,
     /// Counter sequences that restarted (sensor reconnect or restart).
-    pub counter_restarts: Option<u64>,
+    pub sequence_restarts: Option<u64>,
     /// Intervals longer than [`GAP_PERIODS`] nominal periods.
     pub gaps: u64,
     pub longest_interval_s: Option<f64>,
@@ -101,7 +101,7 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
                     .get(CH_CONFIGURED_RATE_HZ)
                     .and_then(|v| v.parse().ok()),
                 lost: None,
-                counter_restarts: None,
+                sequence_restarts: None,
                 gaps: 0,
                 longest_interval_s: None,
                 first_log_time_ns: None,
@@ -196,7 +196,7 @@ fn finish_channel(a: Acc) -> Option<ChannelSummary> {
     }
     if let Some(loss) = a.loss {
         s.lost = Some(loss.lost);
-        s.counter_restarts = Some(loss.restarts);
+        s.sequence_restarts = Some(loss.restarts);
     }
     // The configured rate when known; else the mean rate, which for bursty sensors (a GPS
     // sending its sentences per epoch back to back) is no period, hence the floor.
