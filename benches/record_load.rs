@@ -6,6 +6,8 @@
 //! bu353s4 log), in the budget's proportions: per second 500 LMS400-sized (the LMS111 frames
 //! stand in), 50 LMS111, 400 IMU-sized (48-byte slices), 10 GPS, 100 odometer lines.
 //! Budget (DESIGN.md): the full mix is ≈ 1060 messages/s; the writer must do many times that.
+//! Measured 2026-12-12 (shared 2-core machine): 119 k messages/s (100–134 k), ≈ 110× the
+//! full-rate mix. `cargo bench --bench record_load`.
 
 use std::path::PathBuf;
 

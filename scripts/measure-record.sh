@@ -5,6 +5,13 @@
 #   usage: scripts/measure-record.sh [DURATION_S] [SCENE]
 # Needs a release build (cargo build --release -p roadscan). Budget (DESIGN.md): zero lost,
 # < 15 % of one core, < 100 MB resident.
+#
+# Measured 2026-12-12 on the shared 2-core machine (other builds running), 60 s, scene
+# concrete-car-park, release build, run in `unshare -n` (own loopback, since another emulator
+# held ports 2111/2112):
+#   67 458 messages; LMS400 29 997 (499.99 Hz), LMS111 3 000 (50.00 Hz), IMU 24 002
+#   (400.01 Hz), GPS 3 612 sentences (10 Hz epochs), odometer 6 603; lost telegrams 0;
+#   recorder CPU 4.9 % of one core (user 1.45 s + sys 1.47 s); peak RSS 11.1 MB.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RS=$PWD/target/release/roadscan
