@@ -201,5 +201,6 @@ fn unreadable_inputs_fail_with_a_clear_message() {
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("format ubx is not built yet"));
+    // The navigation formats read files the same way: a missing one is named.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read x"));
 }

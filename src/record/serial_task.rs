@@ -130,10 +130,9 @@ pub fn run(ctx: SerialContext) {
             }
         }
         drop(port);
-        if let Some(t) = pps_thread {
-            // It notices the closed descriptor (or the stop flag) and ends.
-            let _ = t.join();
-        }
+        // The PPS thread may wait in TIOCMIWAIT for an edge that never comes (its own
+        // descriptor keeps the line open): it is left to end with the process, not joined.
+        drop(pps_thread);
     }
 }
 
