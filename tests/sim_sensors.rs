@@ -193,3 +193,59 @@ fn the_same_seed_gives_the_same_bytes_and_another_seed_other_bytes() {
     assert_ne!(a, c);
     assert!(a.iter().any(|m| m.sensor == SimSensor::Lms111) && a.iter().any(|m| m.sensor == SimSensor::Lms400));
 }
+
+/// Heights above the road of every echo of one LMS frame (scanner level: noise and roll off).
+fn heights(frame: &[u8], device_z_m: f64, rotation_deg: f64) -> Vec<f64> {
+    use roadscan::sensors::lms::framing::{Dialect, FrameDecoder};
+    use roadscan::sensors::lms::lms400::Lms400Scan;
+    use roadscan::sensors::lms::scandata::ScanData;
+    let mut d = FrameDecoder::new();
+    d.push(frame);
+    let f = d.next_frame().unwrap();
+    let (start, step, dist): (f64, f64, Vec<u16>) = match Lms400Scan::decode(&f.payload) {
+        Ok(s) => (f64::from(s.start_angle_1e4deg) / 1e4, f64::from(s.angular_step_1e4deg) / 1e4, s.distances),
+        Err(_) => {
+            let s = ScanData::decode(&f.payload, Dialect::ColaB).unwrap();
+            let c = &s.channels_16bit[0];
+            (f64::from(c.start_angle_1e4deg) / 1e4, f64::from(c.angular_step_1e4deg) / 1e4, c.values.clone())
+        }
+    };
+    dist.iter()
+        .enumerate()
+        .filter(|(_, &mm)| mm > 0)
+        .map(|(i, &mm)| device_z_m + f64::from(mm) / 1000.0 * (rotation_deg + start + i as f64 * step).to_radians().sin())
+        .collect()
+}
+
+#[test]
+fn noiseless_upward_lms400_frames_see_the_tunnels_true_minimum_in_the_vehicle_lane() {
+    let mut settings = SimSettings { noise_scale: 0.0, ..SimSettings::default() };
+    settings.lms111.enabled = false;
+    settings.gps.enabled = false;
+    settings.imu.enabled = false;
+    settings.odometer.enabled = false;
+    let mut world = World::new(scene("moore-park-tunnel"), &settings, 1).unwrap();
+    let model = world.model().clone();
+    let truth = world.truth();
+    let lane1 = truth.structures[1].lanes[0].clone();
+    let tunnel_from = truth.structures[1].from_m;
+    // Only the stretch around the left lane's minimum (frames are 2.7 ms apart).
+    let (a, b) = (tunnel_from + lane1.chainage_m - 3.0, tunnel_from + lane1.chainage_m + 3.0);
+    let mut lowest = f64::INFINITY;
+    for m in world.by_ref() {
+        let st = model.trajectory.at((m.t_ns - model.t0_ns) as f64 * 1e-9);
+        if st.s_m > b {
+            break;
+        }
+        if st.s_m < a {
+            continue;
+        }
+        // Heights relative to the road under the vehicle (roll and heave are mm-small here).
+        let gz = model.ground.z_m(&model.scene, st.s_m, st.u_m);
+        for h in heights(&m.bytes, gz + st.heave_m + settings.lms400.z_m, 0.0) {
+            lowest = lowest.min(h - gz);
+        }
+    }
+    // 1 mm distance quantisation, ≈ 4.5 cm between scan planes over a 3 m dome, mm-scale roll.
+    assert!((lowest - lane1.min_clearance_m).abs() < 0.006, "{lowest} vs {:?}", lane1);
+}
