@@ -17,18 +17,32 @@ fn load(name: &str) -> Scene {
 fn moore_park_tunnel_truth_matches_the_thesis() {
     let world = World::new(load("moore-park-tunnel"), &SimSettings::default(), 1).unwrap();
     let truth = world.truth();
-    let tunnel = truth.structures.iter().find(|s| s.name == "Moore Park tunnel").unwrap();
+    let tunnel = truth
+        .structures
+        .iter()
+        .find(|s| s.name == "Moore Park tunnel")
+        .unwrap();
     // Thesis Table 4.1 and §4.5: 4.55 m left (19.93 m, 1.81 m), 4.53 m right (82.60 m, 6.23 m).
     let l = &tunnel.lanes;
     assert_eq!(l.len(), 2);
     println!("{l:?}");
     assert!((l[0].min_clearance_m - 4.55).abs() < 0.005, "{:?}", l[0]);
     assert!((l[1].min_clearance_m - 4.53).abs() < 0.005, "{:?}", l[1]);
-    assert!((l[0].chainage_m - 19.93).abs() < 0.05 && (l[0].offset_from_left_border_m - 1.81).abs() < 0.02);
-    assert!((l[1].chainage_m - 82.60).abs() < 0.05 && (l[1].offset_from_left_border_m - 6.23).abs() < 0.02);
+    assert!(
+        (l[0].chainage_m - 19.93).abs() < 0.05
+            && (l[0].offset_from_left_border_m - 1.81).abs() < 0.02
+    );
+    assert!(
+        (l[1].chainage_m - 82.60).abs() < 0.05
+            && (l[1].offset_from_left_border_m - 6.23).abs() < 0.02
+    );
     assert!(l[0].vehicle_lane && !l[1].vehicle_lane);
     let apb = truth.structures.iter().find(|s| s.name == "APB").unwrap();
-    let apb_min = apb.lanes.iter().map(|x| x.min_clearance_m).fold(f64::INFINITY, f64::min);
+    let apb_min = apb
+        .lanes
+        .iter()
+        .map(|x| x.min_clearance_m)
+        .fold(f64::INFINITY, f64::min);
     assert!((apb_min - 4.43).abs() < 0.005, "{apb_min}");
 }
 
@@ -57,7 +71,13 @@ fn a_few_seconds_of_every_sensor_come_in_time_order() {
 
 /// Minimal JSON Schema check of the keywords the truth schema uses: type, enum, required,
 /// properties, items, minimum, maximum, $ref to #/$defs.
-fn validate(schema: &serde_json::Value, root: &serde_json::Value, v: &serde_json::Value, at: &str, errors: &mut Vec<String>) {
+fn validate(
+    schema: &serde_json::Value,
+    root: &serde_json::Value,
+    v: &serde_json::Value,
+    at: &str,
+    errors: &mut Vec<String>,
+) {
     use serde_json::Value;
     if let Some(r) = schema.get("$ref").and_then(Value::as_str) {
         let name = r.trim_start_matches("#/$defs/");
@@ -100,7 +120,13 @@ fn validate(schema: &serde_json::Value, root: &serde_json::Value, v: &serde_json
         }
     }
     if let Some(obj) = v.as_object() {
-        for key in schema.get("required").and_then(Value::as_array).into_iter().flatten().filter_map(Value::as_str) {
+        for key in schema
+            .get("required")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+            .filter_map(Value::as_str)
+        {
             if !obj.contains_key(key) {
                 errors.push(format!("{at}: missing {key}"));
             }
@@ -116,7 +142,11 @@ fn validate(schema: &serde_json::Value, root: &serde_json::Value, v: &serde_json
     if let (Some(items), Some(arr)) = (schema.get("items"), v.as_array()) {
         // The trajectory is long: check its first and last hundred entries.
         let n = arr.len();
-        for (i, x) in arr.iter().enumerate().filter(|(i, _)| *i < 100 || *i + 100 >= n) {
+        for (i, x) in arr
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i < 100 || *i + 100 >= n)
+        {
             validate(items, root, x, &format!("{at}[{i}]"), errors);
         }
     }
@@ -124,20 +154,36 @@ fn validate(schema: &serde_json::Value, root: &serde_json::Value, v: &serde_json
 
 #[test]
 fn the_validator_rejects_what_the_schema_forbids() {
-    let schema: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(scenes_dir().join("truth.schema.json")).unwrap()).unwrap();
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(scenes_dir().join("truth.schema.json")).unwrap(),
+    )
+    .unwrap();
     let mut errors = Vec::new();
     let bad = serde_json::json!({"schema": "x", "structures": [{"kind": "castle", "lanes": [{"lane": 0}]}]});
     validate(&schema, &schema, &bad, "$", &mut errors);
     let text = errors.join("\n");
-    for want in ["missing seed", "\"x\" not in", "\"castle\" not in", "missing min_clearance_m", "0 < 1"] {
+    for want in [
+        "missing seed",
+        "\"x\" not in",
+        "\"castle\" not in",
+        "missing min_clearance_m",
+        "0 < 1",
+    ] {
         assert!(text.contains(want), "{want}: {text}");
     }
 }
 
 #[test]
 fn every_shipped_scene_runs_and_its_truth_validates_against_the_schema() {
-    let schema: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(scenes_dir().join("truth.schema.json")).unwrap()).unwrap();
-    let mut names: Vec<PathBuf> = std::fs::read_dir(scenes_dir()).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|x| x == "toml")).collect();
+    let schema: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(scenes_dir().join("truth.schema.json")).unwrap(),
+    )
+    .unwrap();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
     names.sort();
     assert!(names.len() >= 8, "{names:?}");
     let mut kinds = Vec::new();
@@ -171,7 +217,11 @@ fn every_shipped_scene_runs_and_its_truth_validates_against_the_schema() {
 fn bridges_reproduce_table_4_1() {
     let clearances = |name: &str, structure: usize| -> Vec<f64> {
         let world = World::new(load(name), &SimSettings::default(), 1).unwrap();
-        world.truth().structures[structure].lanes.iter().map(|l| l.min_clearance_m).collect()
+        world.truth().structures[structure]
+            .lanes
+            .iter()
+            .map(|l| l.min_clearance_m)
+            .collect()
     };
     // Thesis Table 4.1 (measured clearance, m); the truth adds the road's mm-scale unevenness.
     for (got, want) in [
@@ -190,7 +240,9 @@ fn iri_rk4(heights_mm: &[f64], dx_m: f64) -> f64 {
     let (k1, k2, c, mu) = (653.0, 63.3, 6.0, 0.15);
     let v = 80.0 / 3.6;
     let k = (0.25 / dx_m).round() as usize;
-    let y: Vec<f64> = (k - 1..heights_mm.len()).map(|i| heights_mm[i + 1 - k..=i].iter().sum::<f64>() / k as f64 / 1000.0).collect();
+    let y: Vec<f64> = (k - 1..heights_mm.len())
+        .map(|i| heights_mm[i + 1 - k..=i].iter().sum::<f64>() / k as f64 / 1000.0)
+        .collect();
     let lead = (11.0 / dx_m).round() as usize;
     let slope = (y[lead] - y[0]) / (lead as f64 * dx_m);
     let mut x = [y[0], v * slope, y[0], v * slope];
@@ -211,7 +263,8 @@ fn iri_rk4(heights_mm: &[f64], dx_m: f64) -> f64 {
             let x4 = [0, 1, 2, 3].map(|j| x[j] + dt * k3v[j]);
             let k4v = f(x4, yin(1.0));
             let before = (x[1] - x[3]).abs();
-            x = [0, 1, 2, 3].map(|j| x[j] + dt / 6.0 * (k1v[j] + 2.0 * k2v[j] + 2.0 * k3v[j] + k4v[j]));
+            x = [0, 1, 2, 3]
+                .map(|j| x[j] + dt / 6.0 * (k1v[j] + 2.0 * k2v[j] + 2.0 * k3v[j] + k4v[j]));
             sum += (before + (x[1] - x[3]).abs()) / 2.0 * dt;
         }
     }
@@ -220,16 +273,31 @@ fn iri_rk4(heights_mm: &[f64], dx_m: f64) -> f64 {
 
 #[test]
 fn the_truths_iri_matches_an_independent_quarter_car_and_the_scene_targets() {
-    for (name, target) in [("residential-loop", 2.0), ("concrete-car-park", 8.0), ("gravel-track", 30.0)] {
+    for (name, target) in [
+        ("residential-loop", 2.0),
+        ("concrete-car-park", 8.0),
+        ("gravel-track", 30.0),
+    ] {
         let world = World::new(load(name), &SimSettings::default(), 1).unwrap();
         let truth = world.truth();
         let iri = truth.iri.unwrap();
         let paths = &world.model().ground.paths;
         for (path, heights) in [(&iri.left, &paths.left_mm), (&iri.right, &paths.right_mm)] {
             let independent = iri_rk4(heights, paths.interval_m);
-            assert!((path.iri_m_per_km / independent - 1.0).abs() < 0.01, "{name}: {} vs {independent}", path.iri_m_per_km);
-            assert!((path.iri_m_per_km / target - 1.0).abs() < 0.25, "{name}: {} vs target {target}", path.iri_m_per_km);
-            assert_eq!(path.per_100m.len(), (truth.route_length_m / 100.0).ceil() as usize);
+            assert!(
+                (path.iri_m_per_km / independent - 1.0).abs() < 0.01,
+                "{name}: {} vs {independent}",
+                path.iri_m_per_km
+            );
+            assert!(
+                (path.iri_m_per_km / target - 1.0).abs() < 0.25,
+                "{name}: {} vs target {target}",
+                path.iri_m_per_km
+            );
+            assert_eq!(
+                path.per_100m.len(),
+                (truth.route_length_m / 100.0).ceil() as usize
+            );
         }
     }
 }
