@@ -347,7 +347,7 @@ fn trajectory(m: &WorldModel) -> Vec<PoseTruth> {
                 velocity_enu_mps: st.velocity_enu_mps,
                 roll_deg: st.roll_rad.to_degrees(),
                 pitch_deg: st.pitch_rad.to_degrees(),
-                yaw_deg: st.yaw_rad.to_degrees(),
+                yaw_deg: super::vehicle::wrap(st.yaw_rad).to_degrees(),
             }
         })
         .collect()
