@@ -363,4 +363,34 @@ mod tests {
             "{var} vs {expected_mm2}"
         );
     }
+
+    #[test]
+    fn a_profile_file_from_shared_data_becomes_the_wheel_path() {
+        // EN 13036-5 "low" reference profile, 50 mm spacing (shared/data/iri/README.md §1).
+        let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let file = manifest.join("../shared/data/iri/en13036-5/low_dx_50mm.txt");
+        assert!(file.exists(), "missing test data {}", file.display());
+        let text = format!(
+            "name = \"f\"\n[[route]]\nkind = \"straight\"\nlength_m = 100\n[[cross_section]]\nfrom_m = 0\nlanes = 1\n\
+             [[surface]]\nfrom_m = 0\nto_m = 100\nleft = {{ model = \"file\", path = {:?} }}\nright = {{ model = \"flat\" }}\n\
+             [vehicle]\nlane = 1\nspeed_kmh = [[0, 50]]\n",
+            file.display().to_string()
+        );
+        let scene = Scene::parse(&text, &manifest.join("samples/scenes/x.toml")).unwrap();
+        let paths = WheelPaths::build(&scene, 1).unwrap();
+        let profile = crate::profile::read(&file, &crate::profile::ReadOptions::default()).unwrap();
+        let want = &profile.tracks[0].elevation_mm;
+        // Away from the 2 m blends at the ends, the path is the file's samples.
+        for k in 100..1900 {
+            assert!((paths.left_mm[k] - want[k]).abs() < 1e-9, "sample {k}");
+            assert_eq!(paths.right_mm[k], 0.0);
+        }
+        let missing = text.replace("low_dx_50mm", "no_such_profile");
+        let err = WheelPaths::build(
+            &Scene::parse(&missing, &manifest.join("samples/scenes/x.toml")).unwrap(),
+            1,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("surface[0].left.path"), "{err}");
+    }
 }
