@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
-use anyhow::{bail, Context as _};
+use anyhow::Context as _;
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
 use roadscan::sim::pty::Pty;
@@ -37,8 +37,15 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
     }
     settings.validate()?;
     let seed = args.seed.unwrap_or(1);
-    if args.out.is_some() {
-        bail!("--out (recording the emulated survey to MCAP) comes with the recorder (branch `recorder`); this build can only --truth or serve live");
+    if let Some(out) = &args.out {
+        let world = World::new(scene, &settings, seed)?;
+        if let Some(truth_path) = &args.truth {
+            write_truth(&world, truth_path)?;
+        }
+        let duration_s = world.duration_s();
+        let summary = roadscan::run::emulated::write_world(world, out, scene_path)?;
+        println!("{}: {duration_s:.1} s emulated, {} messages", out.display(), summary.messages);
+        return Ok(ExitCode::SUCCESS);
     }
     if let Some(truth_path) = &args.truth {
         let world = World::new(scene, &settings, seed)?;
