@@ -44,7 +44,11 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
         }
         let duration_s = world.duration_s();
         let summary = roadscan::run::emulated::write_world(world, out, scene_path)?;
-        println!("{}: {duration_s:.1} s emulated, {} messages", out.display(), summary.messages);
+        println!(
+            "{}: {duration_s:.1} s emulated, {} messages",
+            out.display(),
+            summary.messages
+        );
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(truth_path) = &args.truth {

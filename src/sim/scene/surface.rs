@@ -381,8 +381,8 @@ mod tests {
         let profile = crate::profile::read(&file, &crate::profile::ReadOptions::default()).unwrap();
         let want = &profile.tracks[0].elevation_mm;
         // Away from the 2 m blends at the ends, the path is the file's samples.
-        for k in 100..1900 {
-            assert!((paths.left_mm[k] - want[k]).abs() < 1e-9, "sample {k}");
+        for (k, w) in want.iter().enumerate().take(1900).skip(100) {
+            assert!((paths.left_mm[k] - w).abs() < 1e-9, "sample {k}");
             assert_eq!(paths.right_mm[k], 0.0);
         }
         let missing = text.replace("low_dx_50mm", "no_such_profile");
