@@ -265,9 +265,10 @@ pub fn structure_truth(m: &WorldModel, st: &Structure) -> StructureTruth {
             us.dedup();
             let mut best = (f64::INFINITY, 0.0, a);
             for &s in &ss {
+                let (ul, ur) = m.ground.path_offsets(scene, st.from_m + s);
                 for &u in &us {
                     if let Some(z) = st.underside(s, u) {
-                        let c = z - m.ground.z_m(scene, st.from_m + s, u);
+                        let c = z - m.ground.z_between_m(st.from_m + s, u, ul, ur);
                         if c < best.0 {
                             best = (c, s, u);
                         }

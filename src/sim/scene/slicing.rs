@@ -35,6 +35,11 @@ impl Ground {
     /// Road surface height at `(s, u)`, m.
     pub fn z_m(&self, scene: &Scene, s_m: f64, u_m: f64) -> f64 {
         let (ul, ur) = self.path_offsets(scene, s_m);
+        self.z_between_m(s_m, u_m, ul, ur)
+    }
+
+    /// Road surface height at `(s, u)` with the wheel paths at `ul`, `ur` (computed once per slice).
+    pub fn z_between_m(&self, s_m: f64, u_m: f64, ul: f64, ur: f64) -> f64 {
         let zl = WheelPaths::height_mm(&self.paths.left_mm, s_m) / 1000.0;
         let zr = WheelPaths::height_mm(&self.paths.right_mm, s_m) / 1000.0;
         let t = ((u_m - ul) / (ur - ul)).clamp(0.0, 1.0);
@@ -135,8 +140,8 @@ pub fn slice_at(scene: &Scene, ground: &Ground, s_m: f64) -> Slice {
                 None => (0.0, SurfaceKind::Asphalt, base_remission),
             },
         };
-        let za = ground.z_m(scene, s_m, a) + lift;
-        let zb = ground.z_m(scene, s_m, b) + lift;
+        let za = ground.z_between_m(s_m, a, ul, ur) + lift;
+        let zb = ground.z_between_m(s_m, b, ul, ur) + lift;
         if let Some((pu, pz)) = prev {
             if (pz - za).abs() > 1e-6 {
                 surfaces.push(seg(
