@@ -76,7 +76,8 @@ pub enum LmsDialect {
 pub struct LmsSensor {
     pub name: String,
     pub model: LmsModel,
-    /// `host:port` of the scanner (SICK port 2111/2112).
+    /// `host:port` of the scanner (SICK port 2111/2112), or `"sim"`: the emulator's address
+    /// from its state file.
     pub address: String,
     #[serde(default)]
     pub dialect: LmsDialect,

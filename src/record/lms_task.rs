@@ -1,6 +1,7 @@
 //! One laser scanner: a self-healing [`ScanStream`], every telegram recorded as framed on
 //! the wire, losses and reconnects turned into events, reconfiguration on request.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -8,12 +9,13 @@ use tokio::sync::{mpsc, oneshot, watch};
 use tracing::{info, warn};
 
 use super::run_state::Shared;
+use super::sim_state;
 use super::status::{LinkState, LmsSettings};
 use crate::run::schema::{Event, EventKind};
 use crate::sensors::lms::client::{ClientOptions, Scan, ScanStream, ScanTelegram, StreamStats};
 use crate::sensors::lms::framing::{encode_frame, Dialect};
 use crate::sensors::lms::{validate, Model, ScanSettings};
-use crate::survey::{LmsDialect, LmsModel, LmsSensor};
+use crate::survey::{LmsDialect, LmsModel, LmsSensor, SIM_DEVICE};
 use crate::timesync::Unwrapper;
 
 /// Wait between attempts when the scanner does not answer at all.
@@ -49,6 +51,7 @@ pub async fn run(
     shared: Arc<Shared>,
     index: usize,
     cfg: LmsSensor,
+    sim_state_file: PathBuf,
     mut control: mpsc::Receiver<Reconfigure>,
     mut stop: watch::Receiver<bool>,
 ) {
@@ -76,7 +79,22 @@ pub async fn run(
         last_received: None,
     };
     while !*stop.borrow() {
-        let open = ScanStream::open_with(&cfg.address, options.clone(), wanted);
+        let address = if cfg.address == SIM_DEVICE {
+            match sim_state::address_for(&sim_state_file, cfg.kind()) {
+                Ok(a) => a,
+                Err(e) => {
+                    task.failed(&e.to_string());
+                    tokio::select! {
+                        _ = tokio::time::sleep(RETRY_DELAY) => {}
+                        _ = stop.changed() => {}
+                    }
+                    continue;
+                }
+            }
+        } else {
+            cfg.address.clone()
+        };
+        let open = ScanStream::open_with(&address, options.clone(), wanted);
         let mut stream = tokio::select! {
             r = open => match r {
                 Ok(s) => s,

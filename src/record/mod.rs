@@ -128,6 +128,7 @@ pub async fn record(opts: RecordOptions) -> Result<RecordOutcome, RecordError> {
             shared.clone(),
             index,
             cfg.clone(),
+            opts.sim_state.clone(),
             rx,
             stop_rx.clone(),
         )));

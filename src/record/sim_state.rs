@@ -71,6 +71,27 @@ pub fn device_for(path: &Path, kind: SensorKind) -> Result<PathBuf, SimStateErro
         })
 }
 
+/// `host:port` the emulator serves scanner `kind` on (the first, when it serves several).
+pub fn address_for(path: &Path, kind: SensorKind) -> Result<String, SimStateError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SimStateError::Read {
+        path: path.into(),
+        source,
+    })?;
+    let v: Value = serde_json::from_str(&text).map_err(|e| SimStateError::Parse {
+        path: path.into(),
+        reason: e.to_string(),
+    })?;
+    let entry = v.get(kind.name());
+    let first = entry
+        .and_then(Value::as_array)
+        .and_then(|a| a.first())
+        .or(entry);
+    first.and_then(as_path).ok_or(SimStateError::Missing {
+        path: path.into(),
+        kind: kind.name(),
+    })
+}
+
 fn find_device(v: &Value, kind: SensorKind) -> Option<String> {
     let names: &[&str] = match kind {
         SensorKind::Odometer => &["odometer", "odo"],
