@@ -14,7 +14,7 @@ use record_support::*;
 #[test]
 fn emulated_run_has_every_sensor_at_its_rate() {
     let dir = tmp("simout");
-    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/scenes/concrete-car-park.toml");
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/scenes/steel-bridge.toml");
     let out = dir.join("run.mcap");
     let r = Command::new(BIN)
         .arg("sim")
