@@ -12,7 +12,7 @@ use roadscan::sensors::lms::client::{check_settings, ClientOptions, ScanStream, 
 use roadscan::sensors::lms::{Dialect, Model};
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::scene::FlatRoad;
+use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
 
 #[derive(Debug, clap::Args)]

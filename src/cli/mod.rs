@@ -2,8 +2,13 @@
 
 mod decode;
 mod demo;
+mod info;
 mod lms;
+mod record;
+mod recover;
 mod sim;
+mod sim_scene;
+mod status;
 
 use std::process::ExitCode;
 
@@ -25,7 +30,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run the sensor emulator (LMS111 and LMS400 over TCP).
+    /// Run the sensor emulator: LMS111/LMS400 over TCP; with --scene also GPS, IMU, odometer.
     Sim(sim::Args),
     /// Talk to a SICK scanner from the shell: identity, configuration, scans, streaming.
     Lms(lms::Args),
@@ -33,6 +38,18 @@ pub enum Command {
     Demo(demo::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
+    /// Record a survey run (the acquisition daemon): sensors of the survey file into one MCAP run.
+    Record(record::Args),
+    /// Status of the running recorder (over its control socket).
+    Status(status::StatusArgs),
+    /// Stop the running recorder cleanly.
+    Stop(status::StopArgs),
+    /// Add an operator mark (event) to the run being recorded.
+    Event(status::EventArgs),
+    /// Rewrite a run cut short (kill -9, power cut) into RUN.recovered.mcap beside it.
+    Recover(recover::Args),
+    /// Summarise a run: duration, per-sensor counts and rates, losses, gaps, events, alignment.
+    Info(info::Args),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -41,5 +58,11 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Lms(args) => lms::run(args),
         Command::Decode(args) => decode::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Recover(args) => recover::run(args),
+        Command::Record(args) => record::run(args, cli.verbose),
+        Command::Status(args) => status::status(args),
+        Command::Stop(args) => status::stop(args),
+        Command::Event(args) => status::event(args),
+        Command::Info(args) => info::run(args),
     }
 }
