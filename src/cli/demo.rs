@@ -73,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 
 async fn demo(args: &Args) -> anyhow::Result<Vec<Outcome>> {
     let boot = Instant::now();
-    let scene = FlatRoad::default().scene();
+    let scene = FlatRoad::default().slice();
     let plan = [
         (ScannerModel::Lms111, args.lms111[0], args.lms111[1]),
         (ScannerModel::Lms400, args.lms400[0], args.lms400[1]),
