@@ -107,6 +107,21 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
         })
         .unwrap();
     assert_eq!(ok["type"], "ok", "{ok}");
+    // A second run in the same session: stop_run, then start_run (never over an existing file).
+    let out2 = dir.join("run2.mcap");
+    let again = ctl.request(&Request::StartRun { out: out2.clone() });
+    assert!(again.is_err(), "a run is open: start_run must refuse");
+    let stopped = ctl.request(&Request::StopRun).unwrap();
+    assert_eq!(stopped["type"], "ok", "{stopped}");
+    let refused = ctl.request(&Request::StartRun { out: out.clone() });
+    assert!(
+        refused.is_err(),
+        "an existing run must never be overwritten"
+    );
+    let started = ctl
+        .request(&Request::StartRun { out: out2.clone() })
+        .unwrap();
+    assert_eq!(started["type"], "ok", "{started}");
     // … another user cannot even connect (directory 0700, socket 0600).
     let dir_mode = std::fs::metadata(socket.parent().unwrap())
         .unwrap()
@@ -133,6 +148,16 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
     );
     let garbage_written = pty.stop();
     assert!(garbage_written > 0);
+    let second = info_json(&out2);
+    assert_eq!(second["complete"], true);
+    let lms2 = channel(&second, "/lms111");
+    assert!(lms2["messages"].as_u64().unwrap() > 10, "{lms2}");
+    // The reconfiguration took: the scanner now sends at 25 Hz.
+    let hz = lms2["rate_hz"].as_f64().unwrap();
+    assert!(
+        (hz - 25.0).abs() < 1.0,
+        "LMS111 at {hz} Hz after reconfiguring to 25 Hz"
+    );
 
     // Our reader and the independent one count the same messages per channel.
     let info = info_json(&out);
@@ -151,7 +176,7 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
         .collect();
     assert_eq!(python_counts(&out), ours);
     let lms = channel(&info, "/lms111");
-    assert!(lms["messages"].as_u64().unwrap() >= 100, "{lms}");
+    assert!(lms["messages"].as_u64().unwrap() >= 50, "{lms}");
     assert_eq!(lms["lost"], 0);
     assert!(
         info["event_counts"]["mark"] == 1,
