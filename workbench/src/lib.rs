@@ -2,5 +2,8 @@
 //!
 //! The IRI computation and the profile formats live in the `roadscan` library, because the
 //! emulator needs them for its ground truth; they are re-exported here for the office verbs.
+//! [`wheel_path`] takes longitudinal profiles per wheel path from a run's LMS400 scans.
+
+pub mod wheel_path;
 
 pub use roadscan::{iri, profile};

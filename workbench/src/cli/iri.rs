@@ -42,7 +42,8 @@ pub enum HeightUnit {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Profile file: CSV with header (distance_m,left_mm,right_mm), ERD text, or headerless
-    /// columns (distance m, heights). A run (.mcap) is not supported yet.
+    /// columns (distance m, heights); or a run (.mcap) with a down-facing LMS400, an IMU and
+    /// an odometer, whose wheel-path profiles are taken from the scans.
     pub profile: PathBuf,
     /// Sampling interval in m; declares it for files without distances, overrides the distances otherwise.
     #[arg(long, value_name = "M")]
@@ -80,6 +81,22 @@ pub struct Args {
     /// Localised-roughness threshold in the report units (default 90 in/mi).
     #[arg(long, value_name = "IRI")]
     pub threshold: Option<f64>,
+    /// Run input: a profile line NAME:OFFSET_M:WIDTH_M (offset left of the vehicle centre
+    /// line), repeatable; default left:0.85:0.15 and right:-0.85:0.15.
+    #[arg(long, value_name = "NAME:OFFSET:WIDTH", value_parser = super::iri_run::parse_path)]
+    pub path: Vec<roadscan_workbench::wheel_path::PathSpec>,
+    /// Run input: LMS400 optical centre left of the vehicle centre line, m (calibration).
+    #[arg(long, value_name = "M", default_value_t = -0.324, allow_hyphen_values = true)]
+    pub lms400_y: f64,
+    /// Run input: LMS400 optical centre above the road at rest, m (calibration).
+    #[arg(long, value_name = "M", default_value_t = 2.2665)]
+    pub lms400_z: f64,
+    /// Run input: odometer ticks per metre (calibration).
+    #[arg(long, value_name = "N", default_value_t = 50.0)]
+    pub ticks_per_m: f64,
+    /// Run input: longest stretch without points interpolated, m; longer gaps split the profile.
+    #[arg(long, value_name = "M", default_value_t = 0.3)]
+    pub max_gap: f64,
 }
 
 #[derive(Debug, Serialize)]
@@ -136,12 +153,7 @@ struct SpanReport {
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if is_run_file(&args.profile) {
-        eprintln!(
-            "error: {}: run input (.mcap) is not available yet: IRI from recorded runs needs the \
-             recorder and wheel-path extraction, which are not built; give a profile file (CSV, ERD, columns)",
-            args.profile.display()
-        );
-        return Ok(ExitCode::from(super::EXIT_UNAVAILABLE));
+        return super::iri_run::run(&args);
     }
     anyhow::ensure!(
         args.segment.is_finite() && args.segment > 0.0,

@@ -1,6 +1,7 @@
 //! Verbs of `roadscan-workbench`; each built verb lives in its own file.
 
 mod iri;
+mod iri_run;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -1,0 +1,281 @@
+//! Longitudinal profiles per wheel path from a run's down-facing LMS400 scans: every beam to
+//! a point of the level cross-section ([`band`]), the points of each band averaged per scan,
+//! the body's roll and heave from the IMU taken out ([`motion`]), distance from the odometer,
+//! then uniform resampling with gaps split and flagged ([`resample`]); IRI per continuous
+//! piece, each with its own 11 m lead-in, and segments across pieces ([`iri_of`]).
+//!
+//! Lives in the workbench, not the library: it is office processing of recorded runs (the
+//! field console needs no profiles), and only the IRI core is shared with the emulator.
+
+pub mod band;
+pub mod input;
+pub mod motion;
+pub mod noise_floor;
+pub mod resample;
+
+use roadscan::iri::{self, IriConfig};
+use roadscan::sensors::odo::counter_line::ticks_between;
+use thiserror::Error;
+
+pub use band::{Mount, PathSpec};
+pub use input::{read, RoughnessInput};
+pub use resample::{Gap, Piece};
+
+#[derive(Debug, Error)]
+pub enum WheelPathError {
+    #[error("{field}: expected {expected}, got {got}")]
+    Config {
+        field: &'static str,
+        expected: &'static str,
+        got: f64,
+    },
+    #[error("the odometer never moved ({lines} lines): no distance for the scans")]
+    NoDistance { lines: usize },
+    #[error("path {path}: piece at {start_m:.2} m: {source}")]
+    Iri {
+        path: String,
+        start_m: f64,
+        source: iri::IriError,
+    },
+}
+
+/// How profiles are taken from the scans.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Config {
+    pub mount: Mount,
+    pub paths: Vec<PathSpec>,
+    /// Fewer beams than this inside a band make the scan a dropout for that path.
+    pub min_points: usize,
+    /// Uniform interval of the resampled profile, m.
+    pub interval_m: f64,
+    /// Longest stretch without points that is interpolated, m; longer ones split the profile.
+    pub max_gap_m: f64,
+    /// Odometer ticks per metre (calibration).
+    pub ticks_per_m: f64,
+    /// Distance at the first odometer line, m.
+    pub start_m: f64,
+    /// Roll complementary-filter time constant, s.
+    pub roll_tau_s: f64,
+    /// Pieces shorter than this are dropped (they cannot carry an 11 m lead-in), m.
+    pub min_piece_m: f64,
+}
+
+/// Wheel paths at ± half the track of the emulated van (1.7 m; samples/scenes/README.md),
+/// 0.15 m wide: the thesis averaged 16 and 15 LMS400 columns (App. C, columns 238–253 and
+/// 310–324, ≈ 0.15 m at 0.25° and 2.3 m).
+pub const DEFAULT_PATH_OFFSET_M: f64 = 0.85;
+pub const DEFAULT_PATH_WIDTH_M: f64 = 0.15;
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            // The emulator's LMS400 on the thesis frame (roadscan::sim::SimSettings defaults).
+            mount: Mount {
+                y_m: -0.324,
+                z_m: 2.2665,
+            },
+            paths: vec![
+                PathSpec {
+                    name: "left".into(),
+                    offset_m: DEFAULT_PATH_OFFSET_M,
+                    width_m: DEFAULT_PATH_WIDTH_M,
+                },
+                PathSpec {
+                    name: "right".into(),
+                    offset_m: -DEFAULT_PATH_OFFSET_M,
+                    width_m: DEFAULT_PATH_WIDTH_M,
+                },
+            ],
+            min_points: 3,
+            interval_m: 0.1,
+            max_gap_m: 0.3,
+            ticks_per_m: 50.0,
+            start_m: 0.0,
+            roll_tau_s: 0.5,
+            min_piece_m: 12.0,
+        }
+    }
+}
+
+/// One profile line of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScannedProfile {
+    pub path: PathSpec,
+    pub interval_m: f64,
+    pub pieces: Vec<Piece>,
+    pub gaps: Vec<Gap>,
+    /// Scans used, and those where the band had too few points.
+    pub scan_lines: usize,
+    pub dropouts: usize,
+    /// Mean distance between scan lines, m (the thesis' "average sampling interval").
+    pub mean_spacing_m: Option<f64>,
+    /// Pieces dropped as shorter than `min_piece_m`, as (start, end) m.
+    pub short_pieces: Vec<(f64, f64)>,
+}
+
+/// Distance of the vehicle at each odometer line, m.
+fn odometer_track(input: &RoughnessInput, cfg: &Config) -> Vec<(u64, f64)> {
+    let mut total: u64 = 0;
+    let mut prev: Option<u32> = None;
+    input
+        .odometer
+        .iter()
+        .map(|t| {
+            if let Some(p) = prev {
+                total += u64::from(ticks_between(p, t.ticks));
+            }
+            prev = Some(t.ticks);
+            (t.t_ns, cfg.start_m + total as f64 / cfg.ticks_per_m)
+        })
+        .collect()
+}
+
+fn interpolate(track: &[(u64, f64)], t_ns: u64) -> Option<f64> {
+    let i = track.partition_point(|&(t, _)| t <= t_ns);
+    let (a, b) = (track.get(i.checked_sub(1)?)?, track.get(i)?);
+    let f = (t_ns - a.0) as f64 / (b.0 - a.0).max(1) as f64;
+    Some(a.1 + f * (b.1 - a.1))
+}
+
+/// Profiles of every configured path.
+pub fn extract(input: &RoughnessInput, cfg: &Config) -> Result<Vec<ScannedProfile>, WheelPathError> {
+    let positive = |field, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(WheelPathError::Config {
+                field,
+                expected: "a positive number",
+                got: v,
+            })
+        }
+    };
+    positive("interval_m", cfg.interval_m)?;
+    positive("max_gap_m", cfg.max_gap_m)?;
+    positive("ticks_per_m", cfg.ticks_per_m)?;
+    for p in &cfg.paths {
+        positive("path width_m", p.width_m)?;
+    }
+    let track = odometer_track(input, cfg);
+    if track.last().map(|l| l.1) <= track.first().map(|f| f.1) {
+        return Err(WheelPathError::NoDistance {
+            lines: track.len(),
+        });
+    }
+    let body = motion::body_motion(&input.imu, cfg.roll_tau_s);
+    let mut lines: Vec<Vec<(f64, Option<f64>)>> = vec![Vec::new(); cfg.paths.len()];
+    let mut points = Vec::new();
+    for scan in &input.scans {
+        let (Some(x), Some((roll, height))) = (interpolate(&track, scan.t_ns), body.at(scan.t_ns))
+        else {
+            continue;
+        };
+        points.clear();
+        points.extend(scan.ranges_m.iter().enumerate().filter_map(|(i, r)| {
+            let r = f64::from((*r)?);
+            let (y, z) = band::beam_point(r, scan.start_deg + i as f64 * scan.step_deg, cfg.mount, roll);
+            Some((y, z + height))
+        }));
+        for (path, line) in cfg.paths.iter().zip(&mut lines) {
+            line.push((x, band::band_average(&points, path, cfg.min_points)));
+        }
+    }
+    Ok(cfg
+        .paths
+        .iter()
+        .zip(lines)
+        .map(|(path, line)| {
+            let dropouts = line.iter().filter(|p| p.1.is_none()).count();
+            let mean_spacing_m = match (line.first(), line.last()) {
+                (Some(a), Some(b)) if line.len() > 1 => Some((b.0 - a.0) / (line.len() - 1) as f64),
+                _ => None,
+            };
+            let (pieces, gaps) = resample::resample(&line, cfg.interval_m, cfg.max_gap_m);
+            let (pieces, short): (Vec<_>, Vec<_>) = pieces
+                .into_iter()
+                .partition(|p| p.end_m() - p.start_m >= cfg.min_piece_m);
+            ScannedProfile {
+                path: path.clone(),
+                interval_m: cfg.interval_m,
+                pieces,
+                gaps,
+                scan_lines: line.len(),
+                dropouts,
+                mean_spacing_m,
+                short_pieces: short.iter().map(|p| (p.start_m, p.end_m())).collect(),
+            }
+        })
+        .collect())
+}
+
+/// IRI of a segment, from the RS of every piece that falls in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentIri {
+    pub start_m: f64,
+    pub end_m: f64,
+    /// `None` when no piece reaches into the segment.
+    pub iri_m_per_km: Option<f64>,
+    /// Share of the segment's nominal slopes present.
+    pub coverage: f64,
+}
+
+/// IRI of a scanned profile: whole (all RS of all pieces) and per segment of `segment_m`
+/// from distance 0. One quarter-car run per piece, each started by its own 11 m lead-in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileIri {
+    pub iri_m_per_km: Option<f64>,
+    pub samples: usize,
+    pub segments: Vec<SegmentIri>,
+}
+
+pub fn iri_of(
+    profile: &ScannedProfile,
+    segment_m: f64,
+    config: &IriConfig,
+) -> Result<ProfileIri, WheelPathError> {
+    if !(segment_m.is_finite() && segment_m >= profile.interval_m) {
+        return Err(WheelPathError::Config {
+            field: "segment_m",
+            expected: "a length of at least one interval",
+            got: segment_m,
+        });
+    }
+    let dx = profile.interval_m;
+    let mut sums: Vec<(f64, usize)> = Vec::new();
+    let (mut total, mut count, mut samples) = (0.0, 0usize, 0usize);
+    for piece in &profile.pieces {
+        let mm: Vec<f64> = piece.heights_m.iter().map(|z| z * 1000.0).collect();
+        samples += mm.len();
+        let run = iri::simulate(&mm, dx, config).map_err(|source| WheelPathError::Iri {
+            path: profile.path.name.clone(),
+            start_m: piece.start_m,
+            source,
+        })?;
+        for (i, rs) in run.rs_m_per_km.iter().enumerate() {
+            let x = piece.start_m + i as f64 * dx;
+            let j = (x / segment_m + 1e-9).floor().max(0.0) as usize;
+            if sums.len() <= j {
+                sums.resize(j + 1, (0.0, 0));
+            }
+            sums[j].0 += rs;
+            sums[j].1 += 1;
+            total += rs;
+            count += 1;
+        }
+    }
+    let nominal = segment_m / dx;
+    Ok(ProfileIri {
+        iri_m_per_km: (count > 0).then(|| total / count as f64),
+        samples,
+        segments: sums
+            .iter()
+            .enumerate()
+            .map(|(j, &(s, n))| SegmentIri {
+                start_m: j as f64 * segment_m,
+                end_m: (j + 1) as f64 * segment_m,
+                iri_m_per_km: (n > 0).then(|| s / n as f64),
+                coverage: (n as f64 / nominal).min(1.0),
+            })
+            .collect(),
+    })
+}

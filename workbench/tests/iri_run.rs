@@ -1,0 +1,102 @@
+//! IRI from emulated runs against the emulator's ground truth: each roughness scene is
+//! driven in process (World → run writer → MCAP file), its wheel-path profiles are taken from
+//! the LMS400 scans and compared with the truth's per-10 m IRI over the same stretch.
+
+use std::path::{Path, PathBuf};
+
+use roadscan::iri::IriConfig;
+use roadscan::sim::settings::Facing;
+use roadscan::sim::{Scene, SimSettings, World};
+use roadscan_workbench::wheel_path::{self, noise_floor, Config};
+
+fn scene_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../samples/scenes/{name}.toml"))
+}
+
+struct Outcome {
+    /// (truth, measured) mean IRI over the compared stretch, left then right, m/km.
+    paths: Vec<(f64, f64)>,
+    /// Mean scan spacing, m.
+    spacing_m: f64,
+}
+
+/// Emulates the first `segments` route segments of `name`, compares [from_m, to_m).
+fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> Outcome {
+    let path = scene_path(name);
+    let mut scene = Scene::load(&path).unwrap();
+    scene.route.truncate(segments);
+    let mut settings = SimSettings::default();
+    settings.lms400.facing = Facing::Down;
+    settings.lms111.enabled = false;
+    settings.gps.enabled = false;
+    settings.noise_scale = noise;
+    let world = World::new(scene, &settings, 1).unwrap();
+    let truth = world.truth();
+    let wheelbase = world.model().scene.vehicle.wheelbase_m;
+    let dir = std::env::temp_dir().join(format!("roadscan-iri-run-{}-{name}-{noise}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = dir.join("run.mcap");
+    roadscan::run::emulated::write_world(world, &run, &path).unwrap();
+    let input = wheel_path::read(&run).unwrap();
+    // The emulated vehicle starts with its frame centre half a wheelbase into the route.
+    let cfg = Config {
+        start_m: wheelbase / 2.0,
+        ..Config::default()
+    };
+    let profiles = wheel_path::extract(&input, &cfg).unwrap();
+    let t = truth.iri.unwrap();
+    let mean = |v: &[(f64, f64, Option<f64>)]| {
+        let x: Vec<f64> = v
+            .iter()
+            .filter(|(a, b, _)| *a >= from_m - 1e-9 && *b <= to_m + 1e-9)
+            .filter_map(|s| s.2)
+            .collect();
+        x.iter().sum::<f64>() / x.len() as f64
+    };
+    let mut paths = Vec::new();
+    for (p, tp) in profiles.iter().zip([&t.left, &t.right]) {
+        assert!(p.gaps.is_empty(), "{name}: {:?}", p.gaps);
+        let r = wheel_path::iri_of(p, 10.0, &IriConfig::default()).unwrap();
+        let measured: Vec<_> = r.segments.iter().map(|s| (s.start_m, s.end_m, s.iri_m_per_km)).collect();
+        let truth: Vec<_> = tp.per_10m.iter().map(|s| (s.from_m, s.to_m, Some(s.iri_m_per_km))).collect();
+        paths.push((mean(&truth), mean(&measured)));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    Outcome {
+        paths,
+        spacing_m: profiles[0].mean_spacing_m.unwrap(),
+    }
+}
+
+fn check(name: &str, o: &Outcome, tolerance: f64) {
+    for (side, &(truth, measured)) in ["left", "right"].iter().zip(&o.paths) {
+        eprintln!("{name} {side}: truth {truth:.3} measured {measured:.3} m/km ({:+.1} %), spacing {:.3} m",
+            100.0 * (measured / truth - 1.0), o.spacing_m);
+        assert!((measured / truth - 1.0).abs() < tolerance, "{name} {side}: truth {truth} measured {measured}");
+    }
+}
+
+#[test]
+fn residential_loop_asphalt() {
+    let o = emulate("residential-loop", 1, 20.0, 140.0, 1.0);
+    check("residential-loop", &o, 0.05);
+}
+
+#[test]
+fn concrete_car_park() {
+    let o = emulate("concrete-car-park", 1, 20.0, 110.0, 1.0);
+    check("concrete-car-park", &o, 0.05);
+}
+
+#[test]
+fn gravel_track() {
+    let o = emulate("gravel-track", 1, 20.0, 90.0, 1.0);
+    check("gravel-track", &o, 0.05);
+}
+
+#[test]
+fn noise_floor_of_the_band_average() {
+    let f = noise_floor::noise_iri_m_per_km(0.0005, 0.1, false).unwrap();
+    assert!(f > 0.0);
+}
