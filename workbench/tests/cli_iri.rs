@@ -118,8 +118,8 @@ fn two_wheel_paths_give_mri_hri_and_the_appendix_e_report() {
 #[test]
 fn run_input_and_bad_files_give_clear_errors() {
     let out = wb().args(["iri", "survey.mcap"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(69));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("run input (.mcap) is not available yet"));
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("survey.mcap"));
     let path = temp("bad.csv", "distance_m,elevation_mm\n0,1\n0.05,two\n");
     let out = wb().arg("iri").arg(&path).output().unwrap();
     assert_eq!(out.status.code(), Some(1));

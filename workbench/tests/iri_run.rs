@@ -33,7 +33,10 @@ fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> O
     let world = World::new(scene, &settings, 1).unwrap();
     let truth = world.truth();
     let wheelbase = world.model().scene.vehicle.wheelbase_m;
-    let dir = std::env::temp_dir().join(format!("roadscan-iri-run-{}-{name}-{noise}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "roadscan-iri-run-{}-{name}-{noise}",
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let run = dir.join("run.mcap");
@@ -58,8 +61,16 @@ fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> O
     for (p, tp) in profiles.iter().zip([&t.left, &t.right]) {
         assert!(p.gaps.is_empty(), "{name}: {:?}", p.gaps);
         let r = wheel_path::iri_of(p, 10.0, &IriConfig::default()).unwrap();
-        let measured: Vec<_> = r.segments.iter().map(|s| (s.start_m, s.end_m, s.iri_m_per_km)).collect();
-        let truth: Vec<_> = tp.per_10m.iter().map(|s| (s.from_m, s.to_m, Some(s.iri_m_per_km))).collect();
+        let measured: Vec<_> = r
+            .segments
+            .iter()
+            .map(|s| (s.start_m, s.end_m, s.iri_m_per_km))
+            .collect();
+        let truth: Vec<_> = tp
+            .per_10m
+            .iter()
+            .map(|s| (s.from_m, s.to_m, Some(s.iri_m_per_km)))
+            .collect();
         paths.push((mean(&truth), mean(&measured)));
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -73,7 +84,10 @@ fn check(name: &str, o: &Outcome, tolerance: f64) {
     for (side, &(truth, measured)) in ["left", "right"].iter().zip(&o.paths) {
         eprintln!("{name} {side}: truth {truth:.3} measured {measured:.3} m/km ({:+.1} %), spacing {:.3} m",
             100.0 * (measured / truth - 1.0), o.spacing_m);
-        assert!((measured / truth - 1.0).abs() < tolerance, "{name} {side}: truth {truth} measured {measured}");
+        assert!(
+            (measured / truth - 1.0).abs() < tolerance,
+            "{name} {side}: truth {truth} measured {measured}"
+        );
     }
 }
 
@@ -95,8 +109,15 @@ fn gravel_track() {
     check("gravel-track", &o, 0.05);
 }
 
+/// The modelled LMS400 noise (σ 3 mm per beam) after averaging ≈ 12 beams of a 0.15 m band
+/// (left path; 0.25° at 2.27 m and 27° off nadir) and the scans of a 0.1 m bin at 40 km/h,
+/// 370 Hz, inflates the asphalt's IRI by ≈ 3 %: within the 5 % there, and measured so.
 #[test]
-fn noise_floor_of_the_band_average() {
-    let f = noise_floor::noise_iri_m_per_km(0.0005, 0.1, false).unwrap();
-    assert!(f > 0.0);
+fn noise_floor_of_the_band_average_on_asphalt() {
+    let spacing_m: f64 = 40.0 / 3.6 / 370.0;
+    let sigma_m = 0.003 / (12.0_f64 * 0.1 / spacing_m).sqrt();
+    let floor = noise_floor::noise_iri_m_per_km(sigma_m, 0.1, false).unwrap();
+    assert!((0.45..0.53).contains(&floor), "{floor}");
+    let excess = noise_floor::with_noise(2.025, floor) / 2.025 - 1.0;
+    assert!(excess < 0.035, "{excess}");
 }

@@ -131,7 +131,10 @@ pub fn analyse(args: &Args) -> anyhow::Result<RunReport> {
         });
     }
     let mri = match reports.as_slice() {
-        [l, r] => l.iri_m_per_km.zip(r.iri_m_per_km).map(|(l, r)| iri::mri(l, r)),
+        [l, r] => l
+            .iri_m_per_km
+            .zip(r.iri_m_per_km)
+            .map(|(l, r)| iri::mri(l, r)),
         _ => None,
     };
     Ok(RunReport {
@@ -159,7 +162,10 @@ fn opt(v: Option<f64>) -> String {
 fn render(r: &RunReport) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "RUN {}", r.file);
-    let _ = writeln!(out, "INTERNATIONAL ROUGHNESS INDEX (IRI) from LMS400 wheel-path profiles");
+    let _ = writeln!(
+        out,
+        "INTERNATIONAL ROUGHNESS INDEX (IRI) from LMS400 wheel-path profiles"
+    );
     for p in &r.profiles {
         let _ = writeln!(
             out,
@@ -178,16 +184,29 @@ fn render(r: &RunReport) -> String {
     let _ = writeln!(out, "IRI, average (MRI)  = {:>7} m/km", opt(r.mri_m_per_km));
     for p in &r.profiles {
         for g in &p.gaps {
-            let _ = writeln!(out, "GAP {}: {:.2} – {:.2} m (not bridged)", p.name, g[0], g[1]);
+            let _ = writeln!(
+                out,
+                "GAP {}: {:.2} – {:.2} m (not bridged)",
+                p.name, g[0], g[1]
+            );
         }
     }
     let _ = writeln!(out);
-    let _ = write!(out, "SEGMENTS ({} m)\n{:>10} {:>10}", r.segment_m, "start_m", "end_m");
+    let _ = write!(
+        out,
+        "SEGMENTS ({} m)\n{:>10} {:>10}",
+        r.segment_m, "start_m", "end_m"
+    );
     for p in &r.profiles {
         let _ = write!(out, " {:>10}", p.name);
     }
     let _ = writeln!(out);
-    let n = r.profiles.iter().map(|p| p.segments.len()).max().unwrap_or(0);
+    let n = r
+        .profiles
+        .iter()
+        .map(|p| p.segments.len())
+        .max()
+        .unwrap_or(0);
     for j in 0..n {
         let Some(s) = r.profiles.iter().find_map(|p| p.segments.get(j)) else {
             continue;

@@ -83,7 +83,11 @@ fn sensor_of(channel: &ChannelInfo) -> Option<SensorKind> {
     if channel.topic.ends_with("/unframed") {
         return None;
     }
-    if let Some(k) = channel.metadata.get("kind").and_then(|k| SensorKind::from_name(k)) {
+    if let Some(k) = channel
+        .metadata
+        .get("kind")
+        .and_then(|k| SensorKind::from_name(k))
+    {
         return Some(k);
     }
     let t = channel.topic.to_ascii_lowercase();
@@ -127,7 +131,10 @@ pub fn read(path: &Path) -> Result<RoughnessInput, InputError> {
     );
     for (what, n) in [
         ("LMS400 scans", input.scans.len()),
-        ("IMU samples with orientation, acceleration and rate of turn", input.imu.len()),
+        (
+            "IMU samples with orientation, acceleration and rate of turn",
+            input.imu.len(),
+        ),
         ("odometer lines", input.odometer.len()),
     ] {
         if n < 2 {
@@ -196,5 +203,7 @@ pub fn decode_ticks(bytes: &[u8]) -> Option<u32> {
         .map_or(0, |e| e + 1);
     let frame = nmea_framing::check(bytes.get(..end)?).ok()?;
     let sentence = nmea::parse(&frame).ok()?;
-    counter_line::from_sentence(&sentence)?.ok().map(|c| c.ticks)
+    counter_line::from_sentence(&sentence)?
+        .ok()
+        .map(|c| c.ticks)
 }

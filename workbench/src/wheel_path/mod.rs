@@ -138,7 +138,10 @@ fn interpolate(track: &[(u64, f64)], t_ns: u64) -> Option<f64> {
 }
 
 /// Profiles of every configured path.
-pub fn extract(input: &RoughnessInput, cfg: &Config) -> Result<Vec<ScannedProfile>, WheelPathError> {
+pub fn extract(
+    input: &RoughnessInput,
+    cfg: &Config,
+) -> Result<Vec<ScannedProfile>, WheelPathError> {
     let positive = |field, v: f64| {
         if v.is_finite() && v > 0.0 {
             Ok(())
@@ -158,9 +161,7 @@ pub fn extract(input: &RoughnessInput, cfg: &Config) -> Result<Vec<ScannedProfil
     }
     let track = odometer_track(input, cfg);
     if track.last().map(|l| l.1) <= track.first().map(|f| f.1) {
-        return Err(WheelPathError::NoDistance {
-            lines: track.len(),
-        });
+        return Err(WheelPathError::NoDistance { lines: track.len() });
     }
     let body = motion::body_motion(&input.imu, cfg.roll_tau_s);
     let mut lines: Vec<Vec<(f64, Option<f64>)>> = vec![Vec::new(); cfg.paths.len()];
@@ -173,7 +174,12 @@ pub fn extract(input: &RoughnessInput, cfg: &Config) -> Result<Vec<ScannedProfil
         points.clear();
         points.extend(scan.ranges_m.iter().enumerate().filter_map(|(i, r)| {
             let r = f64::from((*r)?);
-            let (y, z) = band::beam_point(r, scan.start_deg + i as f64 * scan.step_deg, cfg.mount, roll);
+            let (y, z) = band::beam_point(
+                r,
+                scan.start_deg + i as f64 * scan.step_deg,
+                cfg.mount,
+                roll,
+            );
             Some((y, z + height))
         }));
         for (path, line) in cfg.paths.iter().zip(&mut lines) {

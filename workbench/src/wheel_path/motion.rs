@@ -31,7 +31,12 @@ impl BodyMotion {
     pub fn at(&self, t_ns: u64) -> Option<(f64, f64)> {
         let i = self.t_ns.partition_point(|&t| t <= t_ns);
         let (a, b) = (i.checked_sub(1)?, i);
-        let (ta, tb) = (*self.t_ns.get(a)?, *self.t_ns.get(b).or(self.t_ns.get(a))?);
+        let ta = *self.t_ns.get(a)?;
+        let tb = match self.t_ns.get(b) {
+            Some(&t) => t,
+            None if t_ns == ta => ta,
+            None => return None,
+        };
         let f = if tb > ta {
             (t_ns - ta) as f64 / (tb - ta) as f64
         } else {

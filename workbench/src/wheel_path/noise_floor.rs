@@ -28,7 +28,11 @@ pub fn noise_iri_m_per_km(sigma_m: f64, dx_m: f64, pre_smoothed: bool) -> Result
     }
     let sum: f64 = (0..n)
         .map(|i| {
-            let before = i.checked_sub(k).and_then(|j| h.get(j)).copied().unwrap_or(0.0);
+            let before = i
+                .checked_sub(k)
+                .and_then(|j| h.get(j))
+                .copied()
+                .unwrap_or(0.0);
             let d = h.get(i).copied().unwrap_or(0.0) - before;
             d * d
         })
@@ -70,9 +74,14 @@ mod tests {
                 .iter()
                 .map(|g| g * sigma_mm)
                 .collect();
-            let sim = simulate(&e, dx, &IriConfig::default()).unwrap().iri_m_per_km();
+            let sim = simulate(&e, dx, &IriConfig::default())
+                .unwrap()
+                .iri_m_per_km();
             let floor = noise_iri_m_per_km(sigma_mm / 1000.0, dx, false).unwrap();
-            assert!((sim / floor - 1.0).abs() < 0.02, "dx {dx}: sim {sim} formula {floor}");
+            assert!(
+                (sim / floor - 1.0).abs() < 0.02,
+                "dx {dx}: sim {sim} formula {floor}"
+            );
         }
     }
 

@@ -48,7 +48,10 @@ pub fn resample(
         }
         if let Some(lx) = last_x {
             if x - lx > max_gap_m {
-                gaps.push(Gap { from_m: lx, to_m: x });
+                gaps.push(Gap {
+                    from_m: lx,
+                    to_m: x,
+                });
                 pieces.extend(finish(&bins, interval_m));
                 bins.clear();
             }
@@ -116,13 +119,21 @@ mod tests {
         // Bin means are within half an interval of the node; the line stays within 0.01·0.05.
         for (j, z) in p.heights_m.iter().enumerate() {
             let xj = p.start_m + j as f64 * 0.1;
-            assert!((z - 0.01 * xj).abs() <= 0.01 * 0.05 + 1e-12, "{j}: {z} vs {xj}");
+            assert!(
+                (z - 0.01 * xj).abs() <= 0.01 * 0.05 + 1e-12,
+                "{j}: {z} vs {xj}"
+            );
         }
     }
 
     #[test]
     fn bins_average_their_points() {
-        let pts = [(0.0, Some(1.0)), (0.04, Some(3.0)), (0.1, Some(5.0)), (0.12, Some(7.0))];
+        let pts = [
+            (0.0, Some(1.0)),
+            (0.04, Some(3.0)),
+            (0.1, Some(5.0)),
+            (0.12, Some(7.0)),
+        ];
         let (p, _) = resample(&pts, 0.1, 1.0);
         assert_eq!(p[0].heights_m, vec![2.0, 6.0]);
         assert_eq!(p[0].start_m, 0.0);
@@ -130,7 +141,8 @@ mod tests {
 
     #[test]
     fn a_dropout_longer_than_the_gap_splits_and_is_reported() {
-        let mut pts: Vec<(f64, Option<f64>)> = (0..100).map(|i| (i as f64 * 0.05, Some(0.0))).collect();
+        let mut pts: Vec<(f64, Option<f64>)> =
+            (0..100).map(|i| (i as f64 * 0.05, Some(0.0))).collect();
         // 5.0 … 6.0 m: the band saw nothing (dropouts), then the road again.
         pts.extend((100..120).map(|i| (i as f64 * 0.05, None)));
         pts.extend((120..200).map(|i| (i as f64 * 0.05, Some(1.0))));
