@@ -121,3 +121,56 @@ fn noise_floor_of_the_band_average_on_asphalt() {
     let excess = noise_floor::with_noise(2.025, floor) / 2.025 - 1.0;
     assert!(excess < 0.035, "{excess}");
 }
+
+/// The verb on a run file: JSON in the documented shape, the profiles' IRI near the truth.
+#[test]
+fn the_iri_verb_reads_a_run() {
+    let path = scene_path("concrete-car-park");
+    let mut scene = Scene::load(&path).unwrap();
+    scene.route.truncate(1);
+    let mut settings = SimSettings::default();
+    settings.lms400.facing = Facing::Down;
+    settings.lms111.enabled = false;
+    let world = World::new(scene, &settings, 1).unwrap();
+    let truth = world.truth().iri.unwrap();
+    let dir = std::env::temp_dir().join(format!("roadscan-iri-verb-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = dir.join("run.mcap");
+    roadscan::run::emulated::write_world(world, &run, &path).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_roadscan-workbench"))
+        .args(["iri", "--json", "--origin", "1.5"])
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let profiles = v["profiles"].as_array().unwrap();
+    assert_eq!(profiles.len(), 2);
+    for (p, t) in profiles.iter().zip([&truth.left, &truth.right]) {
+        assert!(p["interval_m"].as_f64().unwrap() == 0.1 && p["samples"].as_u64().unwrap() > 1000);
+        let iri = p["iri_m_per_km"].as_f64().unwrap();
+        // Whole truth route is this stretch plus 1.5 m at each end: within 5 %.
+        assert!(
+            (iri / t.iri_m_per_km - 1.0).abs() < 0.05,
+            "{iri} vs {}",
+            t.iri_m_per_km
+        );
+        let seg = &p["segments"][0];
+        assert_eq!(
+            (seg["start_m"].as_f64(), seg["end_m"].as_f64()),
+            (Some(0.0), Some(100.0))
+        );
+        assert!(seg["iri_m_per_km"].as_f64().is_some());
+    }
+    let (l, r) = (
+        profiles[0]["iri_m_per_km"].as_f64().unwrap(),
+        profiles[1]["iri_m_per_km"].as_f64().unwrap(),
+    );
+    assert!((v["mri_m_per_km"].as_f64().unwrap() - (l + r) / 2.0).abs() < 1e-12);
+    let _ = std::fs::remove_dir_all(&dir);
+}

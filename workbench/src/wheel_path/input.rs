@@ -113,9 +113,13 @@ pub fn read(path: &Path) -> Result<RoughnessInput, InputError> {
         let ok = match sensor_of(channel) {
             Some(SensorKind::Lms400) => decode_lms400(t_ns, data).map(|s| input.scans.push(s)),
             Some(SensorKind::Imu) => decode_imu(t_ns, data).map(|s| input.imu.push(s)),
-            Some(SensorKind::Odometer) => decode_ticks(data).map(|ticks| {
-                input.odometer.push(Ticks { t_ns, ticks });
-            }),
+            // The odometer channel may also carry UBX ESF-MEAS frames: not counted as failures.
+            Some(SensorKind::Odometer) => {
+                if let Some(ticks) = decode_ticks(data) {
+                    input.odometer.push(Ticks { t_ns, ticks });
+                }
+                Some(())
+            }
             _ => Some(()),
         };
         if ok.is_none() {
