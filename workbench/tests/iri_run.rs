@@ -95,6 +95,15 @@ fn check(name: &str, o: &Outcome, tolerance: f64) {
 fn residential_loop_asphalt() {
     let o = emulate("residential-loop", 1, 20.0, 140.0, 1.0);
     check("residential-loop", &o, 0.05);
+    // The excess over the truth is the noise floor: IRI² + floor² within 1 %.
+    for (&(truth, measured), floor) in o.paths.iter().zip(asphalt_noise_floors_m_per_km()) {
+        let expected = noise_floor::with_noise(truth, floor);
+        eprintln!("residential-loop: floor {floor:.3} m/km, expected {expected:.3}, measured {measured:.3}");
+        assert!(
+            (measured / expected - 1.0).abs() < 0.01,
+            "{measured} vs {expected}"
+        );
+    }
 }
 
 #[test]
@@ -109,17 +118,24 @@ fn gravel_track() {
     check("gravel-track", &o, 0.05);
 }
 
-/// The modelled LMS400 noise (σ 3 mm per beam) after averaging ≈ 12 beams of a 0.15 m band
-/// (left path; 0.25° at 2.27 m and 27° off nadir) and the scans of a 0.1 m bin at 40 km/h,
-/// 370 Hz, inflates the asphalt's IRI by ≈ 3 %: within the 5 % there, and measured so.
+/// Noise floor of the modelled LMS400 (σ 3 mm per beam) after averaging the beams of a
+/// 0.15 m band — ≈ 12 on the left path (0.25° at 2.27 m, 27° off nadir), ≈ 14.4 on the right
+/// (13°) — and the scans of one 0.05 m bin at 40 km/h and 370 Hz.
+fn asphalt_noise_floors_m_per_km() -> [f64; 2] {
+    let spacing_m: f64 = 40.0 / 3.6 / 370.0;
+    [12.0_f64, 14.4].map(|beams| {
+        let sigma_m = 0.003 / (beams * 0.05 / spacing_m).sqrt();
+        noise_floor::noise_iri_m_per_km(sigma_m, 0.05, false).unwrap()
+    })
+}
+
 #[test]
 fn noise_floor_of_the_band_average_on_asphalt() {
-    let spacing_m: f64 = 40.0 / 3.6 / 370.0;
-    let sigma_m = 0.003 / (12.0_f64 * 0.1 / spacing_m).sqrt();
-    let floor = noise_floor::noise_iri_m_per_km(sigma_m, 0.1, false).unwrap();
-    assert!((0.45..0.53).contains(&floor), "{floor}");
-    let excess = noise_floor::with_noise(2.025, floor) / 2.025 - 1.0;
-    assert!(excess < 0.035, "{excess}");
+    let [l, r] = asphalt_noise_floors_m_per_km();
+    assert!(
+        (0.45..0.55).contains(&l) && (0.42..0.5).contains(&r),
+        "{l} {r}"
+    );
 }
 
 /// The verb on a run file: JSON in the documented shape, the profiles' IRI near the truth.
@@ -152,7 +168,7 @@ fn the_iri_verb_reads_a_run() {
     let profiles = v["profiles"].as_array().unwrap();
     assert_eq!(profiles.len(), 2);
     for (p, t) in profiles.iter().zip([&truth.left, &truth.right]) {
-        assert!(p["interval_m"].as_f64().unwrap() == 0.1 && p["samples"].as_u64().unwrap() > 1000);
+        assert!(p["interval_m"].as_f64().unwrap() == 0.05 && p["samples"].as_u64().unwrap() > 1000);
         let iri = p["iri_m_per_km"].as_f64().unwrap();
         // Whole truth route is this stretch plus 1.5 m at each end: within 5 %.
         assert!(

@@ -87,7 +87,7 @@ impl Default for Config {
                 },
             ],
             min_points: 3,
-            interval_m: 0.1,
+            interval_m: 0.05,
             max_gap_m: 0.3,
             ticks_per_m: 50.0,
             start_m: 0.0,
