@@ -22,6 +22,39 @@ struct Outcome {
 
 /// Emulates the first `segments` route segments of `name`, compares [from_m, to_m).
 fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> Outcome {
+    emulate_with(
+        name,
+        segments,
+        (from_m, to_m),
+        noise,
+        None,
+        Config::default(),
+    )
+    .0
+}
+
+/// As [`emulate`], with an LMS400 rate (`None`: the default 370 Hz) and a profile config.
+fn emulate_with(
+    name: &str,
+    segments: usize,
+    (from_m, to_m): (f64, f64),
+    noise: f64,
+    lms400_hz: Option<f64>,
+    base: Config,
+) -> (Outcome, Vec<wheel_path::ScannedProfile>) {
+    emulate_cut(name, segments, (from_m, to_m), noise, lms400_hz, base, None)
+}
+
+/// As [`emulate_with`], dropping the scans `cut_s` (s after the first scan) before the profiles.
+fn emulate_cut(
+    name: &str,
+    segments: usize,
+    (from_m, to_m): (f64, f64),
+    noise: f64,
+    lms400_hz: Option<f64>,
+    base: Config,
+    cut_s: Option<(f64, f64)>,
+) -> (Outcome, Vec<wheel_path::ScannedProfile>) {
     let path = scene_path(name);
     let mut scene = Scene::load(&path).unwrap();
     scene.route.truncate(segments);
@@ -30,22 +63,32 @@ fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> O
     settings.lms111.enabled = false;
     settings.gps.enabled = false;
     settings.noise_scale = noise;
+    if let Some(hz) = lms400_hz {
+        settings.lms400.rate_hz = hz;
+    }
     let world = World::new(scene, &settings, 1).unwrap();
     let truth = world.truth();
     let wheelbase = world.model().scene.vehicle.wheelbase_m;
     let dir = std::env::temp_dir().join(format!(
-        "roadscan-iri-run-{}-{name}-{noise}",
+        "roadscan-iri-run-{}-{name}-{noise}-{lms400_hz:?}-{cut_s:?}",
         std::process::id()
     ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let run = dir.join("run.mcap");
     roadscan::run::emulated::write_world(world, &run, &path).unwrap();
-    let input = wheel_path::read(&run).unwrap();
+    let mut input = wheel_path::read(&run).unwrap();
+    if let Some((a, b)) = cut_s {
+        let t0 = input.scans[0].t_ns;
+        input.scans.retain(|s| {
+            let t = (s.t_ns - t0) as f64 * 1e-9;
+            t < a || t >= b
+        });
+    }
     // The emulated vehicle starts with its frame centre half a wheelbase into the route.
     let cfg = Config {
         start_m: wheelbase / 2.0,
-        ..Config::default()
+        ..base
     };
     let profiles = wheel_path::extract(&input, &cfg).unwrap();
     let t = truth.iri.unwrap();
@@ -59,7 +102,7 @@ fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> O
     };
     let mut paths = Vec::new();
     for (p, tp) in profiles.iter().zip([&t.left, &t.right]) {
-        assert!(p.gaps.is_empty(), "{name}: {:?}", p.gaps);
+        assert!(cut_s.is_some() || p.gaps.is_empty(), "{name}: {:?}", p.gaps);
         let r = wheel_path::iri_of(p, 10.0, &IriConfig::default()).unwrap();
         let measured: Vec<_> = r
             .segments
@@ -74,10 +117,8 @@ fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> O
         paths.push((mean(&truth), mean(&measured)));
     }
     let _ = std::fs::remove_dir_all(&dir);
-    Outcome {
-        paths,
-        spacing_m: profiles[0].mean_spacing_m.unwrap(),
-    }
+    let spacing_m = profiles[0].mean_spacing_m.unwrap();
+    (Outcome { paths, spacing_m }, profiles)
 }
 
 fn check(name: &str, o: &Outcome, tolerance: f64) {
@@ -116,6 +157,44 @@ fn concrete_car_park() {
 fn gravel_track() {
     let o = emulate("gravel-track", 1, 20.0, 90.0, 1.0);
     check("gravel-track", &o, 0.05);
+}
+
+/// The thesis saw 0.084–0.174 m between scan lines: at 60 Hz and 30 km/h the lines are
+/// 0.139 m apart; resampled to 0.1 m (a third of the bins interpolated, counted) the gravel's
+/// IRI still holds within 5 %.
+#[test]
+fn gravel_track_at_the_thesis_scan_spacing() {
+    let cfg = Config {
+        interval_m: 0.1,
+        ..Config::default()
+    };
+    let (o, _) = emulate_with("gravel-track", 1, (20.0, 90.0), 1.0, Some(60.0), cfg);
+    assert!((0.13..0.15).contains(&o.spacing_m), "{}", o.spacing_m);
+    check("gravel-track at 60 Hz", &o, 0.05);
+}
+
+/// A second without scans (a scanner restart) 10 s into the concrete run: the profile splits
+/// there, the gap is reported where the truth puts it, and each piece starts its own car.
+#[test]
+fn a_scan_gap_splits_the_profile() {
+    let (o, profiles) = emulate_cut(
+        "concrete-car-park",
+        1,
+        (20.0, 110.0),
+        1.0,
+        None,
+        Config::default(),
+        Some((10.0, 11.0)),
+    );
+    for p in &profiles {
+        assert_eq!((p.pieces.len(), p.gaps.len()), (2, 1), "{:?}", p.gaps);
+        // 20 km/h: 5.56 m/s; the frame centre starts at 1.5 m (+0.3 % odometer scale).
+        let g = p.gaps[0];
+        assert!((g.from_m - (1.5 + 10.0 * 5.556)).abs() < 0.5, "{g:?}");
+        assert!((g.to_m - g.from_m - 5.556).abs() < 0.1, "{g:?}");
+        assert!(p.pieces[1].start_m >= g.to_m - 0.05);
+    }
+    check("concrete-car-park with a gap", &o, 0.05);
 }
 
 /// Noise floor of the modelled LMS400 (σ 3 mm per beam) after averaging the beams of a
