@@ -72,7 +72,8 @@ pub struct Args {
     /// Start the car with the ASTM E1926 text's lead-in (÷ 11 m) instead of Sayers' (÷ 11 m + dx).
     #[arg(long)]
     pub astm_start: bool,
-    /// Distance where segment 1 starts, m (default: 0 if the first sample is at one interval, else the first sample).
+    /// Distance where segment 1 starts, m (default: 0 if the first sample is at one interval, else the first sample);
+    /// for a run: the distance of its first odometer line (default 0; segments start at 0).
     #[arg(long, value_name = "M")]
     pub origin: Option<f64>,
     /// Continuous IRI base length for localised roughness, m (e.g. 7.62 = 25 ft).

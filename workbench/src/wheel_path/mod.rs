@@ -270,6 +270,8 @@ pub fn iri_of(
         }
     }
     let nominal = segment_m / dx;
+    // The last segment ends with the profile (as roadscan::iri::segments clips it).
+    let end_m = profile.pieces.iter().map(Piece::end_m).fold(0.0, f64::max);
     Ok(ProfileIri {
         iri_m_per_km: (count > 0).then(|| total / count as f64),
         samples,
@@ -278,10 +280,52 @@ pub fn iri_of(
             .enumerate()
             .map(|(j, &(s, n))| SegmentIri {
                 start_m: j as f64 * segment_m,
-                end_m: (j + 1) as f64 * segment_m,
+                end_m: ((j + 1) as f64 * segment_m).min(end_m),
                 iri_m_per_km: (n > 0).then(|| s / n as f64),
                 coverage: (n as f64 / nominal).min(1.0),
             })
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn profile(pieces: Vec<Piece>) -> ScannedProfile {
+        ScannedProfile {
+            path: Config::default().paths[0].clone(),
+            interval_m: 0.05,
+            pieces,
+            gaps: Vec::new(),
+            scan_lines: 0,
+            dropouts: 0,
+            mean_spacing_m: None,
+            short_pieces: Vec::new(),
+        }
+    }
+
+    /// A 1 mm, 5 m sine (0.931889706 m/km in steady state, shared/data/iri/synthetic) cut in
+    /// two pieces: each piece is its own car, segments pool the pieces and carry coverage.
+    #[test]
+    fn pieces_run_their_own_car_and_segments_pool_them() {
+        let dx = 0.05;
+        let piece = |from: f64, to: f64| Piece {
+            start_m: from,
+            interval_m: dx,
+            heights_m: (0..=((to - from) / dx).round() as usize)
+                .map(|i| 0.001 * (std::f64::consts::TAU * (from + i as f64 * dx) / 5.0).sin())
+                .collect(),
+            filled: 0,
+        };
+        let p = profile(vec![piece(0.0, 300.0), piece(350.0, 600.0)]);
+        let r = iri_of(&p, 100.0, &IriConfig::default()).unwrap();
+        assert_eq!(r.segments.len(), 6);
+        // Segment [100, 200): far from both start-ups, the steady-state value.
+        let mid = r.segments[1].iri_m_per_km.unwrap();
+        assert!((mid - 0.931889706).abs() < 2e-3, "{mid}");
+        // [300, 400): only 350…400 m is profile, half the slopes.
+        assert!((r.segments[3].coverage - 0.5).abs() < 0.01);
+        assert!((r.segments[5].end_m - 600.0).abs() < 1e-9);
+    }
 }
