@@ -93,6 +93,20 @@ pub fn analyse(args: &Args) -> anyhow::Result<RunReport> {
     let cfg = config(args);
     let profiles = wheel_path::extract(&input, &cfg)
         .with_context(|| format!("{}: wheel-path profiles", args.profile.display()))?;
+    if profiles.iter().all(|p| p.pieces.is_empty()) {
+        let dropouts: Vec<String> = profiles
+            .iter()
+            .map(|p| format!("{} {}/{}", p.path.name, p.dropouts, p.scan_lines))
+            .collect();
+        anyhow::bail!(
+            "{}: no wheel-path profile of at least {} m (dropouts per path: {}); the LMS400 must \
+             face the road (emulator: --settings samples/sim-roughness.toml) and --lms400-y/-z \
+             match its mounting",
+            args.profile.display(),
+            cfg.min_piece_m,
+            dropouts.join(", ")
+        );
+    }
     let iri_cfg = IriConfig {
         pre_smoothed: args.pre_smoothed,
         lead_in: if args.astm_start {
