@@ -5,6 +5,7 @@
 
 pub mod capture;
 pub mod iri;
+pub mod monitor;
 pub mod profile;
 pub mod sensors;
 pub mod sim;
