@@ -5,6 +5,7 @@
 //! buffers (no allocation per scan once warm) and a short memory of recent lines.
 
 pub mod cartesian;
+pub mod curbs;
 pub mod ground;
 
 #[cfg(test)]
