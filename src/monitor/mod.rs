@@ -6,7 +6,10 @@
 
 pub mod cartesian;
 pub mod curbs;
+pub mod fade;
+pub mod fuzzy;
 pub mod ground;
+pub mod lines;
 
 #[cfg(test)]
 mod testscan;
