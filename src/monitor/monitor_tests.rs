@@ -1,0 +1,115 @@
+use super::*;
+use crate::monitor::testscan::{cast, seg, Seg, MOUNT};
+
+/// A two-lane road in a tunnel: kerbs at ±4.5 m, lines at −3.5, 0, 3.5, walls, ceiling.
+fn tunnel(extra: &[Seg]) -> Vec<Seg> {
+    let mut s = vec![
+        seg((-4.5, 4.6), (-4.5, 0.15), 0.4),
+        seg((-4.5, 0.15), (-4.5, 0.0), 0.2),
+        seg((-4.5, 0.0), (4.5, 0.0), 0.08),
+        seg((4.5, 0.0), (4.5, 0.15), 0.2),
+        seg((4.5, 0.15), (4.5, 4.6), 0.4),
+        seg((-4.5, 4.6), (4.5, 4.6), 0.35),
+    ];
+    for c in [-3.5, 0.0, 3.5] {
+        s.push(seg((c - 0.075, 1e-4), (c + 0.075, 1e-4), 0.8));
+    }
+    s.extend_from_slice(extra);
+    s
+}
+
+fn monitor() -> Monitor {
+    Monitor::new(MonitorConfig {
+        mounting: MOUNT,
+        ..MonitorConfig::default()
+    })
+}
+
+fn run(m: &mut Monitor, segs: &[Seg], seed: u64) -> CrossSection {
+    let (r, rem) = cast(segs, &MOUNT, 0.012, seed);
+    m.process(&PolarScan {
+        start_angle_deg: -45.0,
+        step_deg: 0.5,
+        ranges_m: &r,
+        remission: &rem,
+    })
+    .clone()
+}
+
+#[test]
+fn a_tunnel_cross_section_gives_two_lanes_and_three_lines() {
+    let mut m = monitor();
+    let segs = tunnel(&[]);
+    let mut cs = CrossSection::default();
+    for seed in 0..5 {
+        cs = run(&mut m, &segs, seed);
+    }
+    let lines: Vec<f64> = cs
+        .stripes
+        .iter()
+        .filter(|s| s.is_line)
+        .map(|s| s.stripe.centre_y_m())
+        .collect();
+    assert_eq!(lines.len(), 3, "{:?}", cs.stripes);
+    assert_eq!(cs.lanes.lanes.len(), 2, "{:?}", cs.lanes);
+    assert!((cs.right.unwrap().y_m + 4.5).abs() < 0.1);
+    assert!((cs.left.unwrap().y_m - 4.5).abs() < 0.1);
+    assert!(cs.stripes.iter().all(|s| s.fade.unwrap() < 0.01));
+}
+
+#[test]
+fn a_sewer_cover_mid_lane_is_rejected_and_a_lost_line_is_remembered() {
+    let mut m = monitor();
+    for seed in 0..5 {
+        run(&mut m, &tunnel(&[]), seed);
+    }
+    // Next scan: a 0.6 m sewer cover at 1.75 m, and the centre line worn away.
+    let mut segs = tunnel(&[seg((1.45, 2e-4), (2.05, 2e-4), 0.5)]);
+    segs.push(seg((-0.075, 2e-4), (0.075, 2e-4), 0.08));
+    let cs = run(&mut m, &segs, 9);
+    let cover = cs
+        .stripes
+        .iter()
+        .find(|s| (s.stripe.centre_y_m() - 1.75).abs() < 0.2)
+        .expect("cover is a candidate");
+    assert!(!cover.is_line, "{cover:?}");
+    assert_eq!(cs.lanes.lanes.len(), 2, "{:?}", cs.lanes);
+    assert!(cs
+        .lanes
+        .lines
+        .iter()
+        .any(|l| l.source == lanes::LineSource::Remembered && l.y_m.abs() < 0.1),
+        "{:?} {:?}", cs.lanes, cs.stripes);
+}
+
+#[test]
+fn scan_data_with_wrong_remission_length_is_an_error() {
+    let mut m = monitor();
+    let scan = ScanData {
+        channels_16bit: vec![crate::sensors::lms::Channel {
+            name: *b"DIST1",
+            scale_factor: 1.0,
+            scale_offset: 0.0,
+            start_angle_1e4deg: -450_000,
+            angular_step_1e4deg: 5000,
+            values: vec![2000; 541],
+        }],
+        channels_8bit: vec![crate::sensors::lms::Channel {
+            name: *b"RSSI1",
+            scale_factor: 1.0,
+            scale_offset: 0.0,
+            start_angle_1e4deg: -450_000,
+            angular_step_1e4deg: 5000,
+            values: vec![10; 540],
+        }],
+        ..ScanData::default()
+    };
+    assert!(matches!(
+        m.process_scan_data(&scan),
+        Err(MonitorError::RemissionLength { got: 540, .. })
+    ));
+    assert!(matches!(
+        m.process_scan_data(&ScanData::default()),
+        Err(MonitorError::NoDistance { .. })
+    ));
+}
