@@ -7,5 +7,6 @@ pub mod capture;
 pub mod iri;
 pub mod monitor;
 pub mod profile;
+pub mod run;
 pub mod sensors;
 pub mod sim;

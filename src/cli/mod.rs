@@ -2,8 +2,10 @@
 
 mod decode;
 mod demo;
+mod info;
 mod lms;
 mod lms_json;
+mod recover;
 mod sim;
 
 use std::process::ExitCode;
@@ -34,6 +36,10 @@ pub enum Command {
     Demo(demo::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
+    /// Rewrite a run cut short (kill -9, power cut) into RUN.recovered.mcap beside it.
+    Recover(recover::Args),
+    /// Summarise a run: duration, per-sensor counts and rates, losses, gaps, events, alignment.
+    Info(info::Args),
 }
 
 /// Logs go to stderr through `tracing`, so stdout stays clean for JSON.
@@ -58,5 +64,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Lms(args) => lms::run(args),
         Command::Decode(args) => decode::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Recover(args) => recover::run(args),
+        Command::Info(args) => info::run(args),
     }
 }
