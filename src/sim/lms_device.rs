@@ -23,7 +23,8 @@ use super::lms_state::{self, Device};
 use super::lms_telegrams::{lmd_scan, lms400_scan};
 use super::noise::Noise;
 use super::pacing::{Pacer, Tick};
-use super::scene::Scene;
+use super::slice::Slice;
+use super::world_source::WorldSource;
 use crate::sensors::lms::command::{CommandError, Request};
 use crate::sensors::lms::config::ScanConfig;
 use crate::sensors::lms::device::{validate_scan_config, Model};
@@ -51,13 +52,20 @@ pub struct EmulatedLms {
 
 impl EmulatedLms {
     /// A scanner powered on at `boot`, placed in `scene` as `config` says.
-    pub fn new(config: &ScannerConfig, scene: Scene, seed: u64, boot: Instant) -> Self {
+    pub fn new(config: &ScannerConfig, scene: Slice, seed: u64, boot: Instant) -> Self {
         let model = config.model.model();
         let noise = Noise::new(seed, config.noise_sigma_mm() / 1000.0);
         Self {
             model,
             device: Mutex::new(Device::new(model, config.mount(), scene, noise, boot)),
         }
+    }
+
+    /// A scanner powered on at `boot` on the simulated vehicle of `world`.
+    pub fn in_world(config: &ScannerConfig, world: WorldSource, seed: u64, boot: Instant) -> Self {
+        let lms = Self::new(config, Slice::default(), seed, boot);
+        lms.lock().world = Some(world);
+        lms
     }
 
     pub fn model(&self) -> Model {
@@ -292,7 +300,7 @@ impl Session {
                 Reply::ScanDataSubscription { enabled: *enabled }
             }
             Request::PollScan => {
-                let beams = dev.measure();
+                let beams = dev.measure(now);
                 let counter = self.next_counter(0);
                 let scan = lmd_scan(&dev, &beams, counter, now, now);
                 Reply::Scan {
@@ -426,7 +434,7 @@ impl Session {
         if self.stream == Some(Stream::Lmd) && !index.is_multiple_of(every) {
             return;
         }
-        let beams = dev.measure();
+        let beams = dev.measure(due);
         match self.stream {
             Some(Stream::Lmd) => {
                 let dialect = self.chosen_dialect.unwrap_or(self.last_dialect);
