@@ -12,7 +12,7 @@ use roadscan::sensors::lms::client::{check_settings, ClientOptions, ScanStream, 
 use roadscan::sensors::lms::{Dialect, Model};
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::scene::FlatRoad;
+use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
 
 #[derive(Debug, clap::Args)]
@@ -73,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 
 async fn demo(args: &Args) -> anyhow::Result<Vec<Outcome>> {
     let boot = Instant::now();
-    let scene = FlatRoad::default().scene();
+    let scene = FlatRoad::default().slice();
     let plan = [
         (ScannerModel::Lms111, args.lms111[0], args.lms111[1]),
         (ScannerModel::Lms400, args.lms400[0], args.lms400[1]),
