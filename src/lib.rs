@@ -7,6 +7,7 @@ pub mod capture;
 pub mod control;
 pub mod iri;
 pub mod logging;
+pub mod monitor;
 pub mod profile;
 pub mod record;
 pub mod run;
