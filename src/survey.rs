@@ -222,6 +222,22 @@ pub struct Survey {
     /// Mounting and lever arms, kept as given and written into the run's metadata.
     #[serde(default)]
     pub calibration: toml::Table,
+    /// The real-time road monitor and its alarms.
+    #[serde(default)]
+    pub monitor: MonitorSection,
+}
+
+/// `[monitor]`: thresholds of the real-time road monitor (the console shows them).
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MonitorSection {
+    /// Marker-fade alarm when a marking's fade index (0 fresh … 1 gone) exceeds this;
+    /// default 0.5 (`monitor::fade::FadeConfig`).
+    #[serde(default)]
+    pub fade_alarm_above: Option<f64>,
+    /// Largest acceptable gap between LMS400 scans along the road, mm (console warning).
+    #[serde(default)]
+    pub max_scan_gap_mm: Option<f64>,
 }
 
 /// A loaded survey and the text it came from (recorded verbatim in the run).

@@ -23,8 +23,13 @@ pub const MAX_REQUEST_BYTES: usize = 64 * 1024;
 pub enum Request {
     /// One status object.
     Status,
-    /// Status objects at `rate_hz` until the connection closes.
-    Subscribe { rate_hz: f64 },
+    /// Status objects at `rate_hz` until the connection closes; with `live`, each carries
+    /// the latest scans, markings and fade alarm (the console's live view).
+    Subscribe {
+        rate_hz: f64,
+        #[serde(default)]
+        live: bool,
+    },
     /// An event record (operator mark by default).
     Event {
         #[serde(default)]
@@ -81,7 +86,7 @@ impl Reply {
 /// Parses one request line; the error text is what the client is told.
 pub fn parse_request(line: &str) -> Result<Request, String> {
     let r: Request = serde_json::from_str(line.trim()).map_err(|e| format!("bad request: {e}"))?;
-    if let Request::Subscribe { rate_hz } = &r {
+    if let Request::Subscribe { rate_hz, .. } = &r {
         if !(MIN_SUBSCRIBE_HZ..=MAX_SUBSCRIBE_HZ).contains(rate_hz) {
             return Err(format!(
                 "rate_hz {rate_hz}: expected {MIN_SUBSCRIBE_HZ}–{MAX_SUBSCRIBE_HZ}"
@@ -100,7 +105,7 @@ mod tests {
         assert_eq!(parse_request(r#"{"cmd":"status"}"#), Ok(Request::Status));
         assert_eq!(
             parse_request(r#"{"cmd":"subscribe","rate_hz":2}"#),
-            Ok(Request::Subscribe { rate_hz: 2.0 })
+            Ok(Request::Subscribe { rate_hz: 2.0, live: false })
         );
         assert_eq!(
             parse_request(r#"{"cmd":"event","label":"bridge_start","text":"A1 bridge"}"#),

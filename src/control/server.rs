@@ -180,12 +180,13 @@ async fn connection(mut stream: UnixStream, ctx: ControlContext, mut stop: watch
             }
         };
         match request {
-            Request::Subscribe { rate_hz } => {
+            Request::Subscribe { rate_hz, live } => {
                 let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / rate_hz));
                 loop {
                     tokio::select! {
                         _ = tick.tick() => {
-                            if !send(&mut write, &ctx.shared.snapshot()).await {
+                            let st = if live { ctx.shared.snapshot_live() } else { ctx.shared.snapshot() };
+                            if !send(&mut write, &st).await {
                                 return;
                             }
                         }

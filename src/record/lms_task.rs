@@ -171,6 +171,7 @@ impl LmsTask {
             Scan::Lms400(_) => None,
         };
         self.shared.record(self.index, false, at, sensor_ns, &wire);
+        super::live::on_scan(&self.shared, self.index, &t.scan, at);
         if let Some(ns) = sensor_ns {
             self.shared.clock_sample(&self.name, i128::from(ns), at);
         }

@@ -3,6 +3,8 @@
 //! stop on SIGINT/SIGTERM, `--duration`, `{"cmd":"stop"}` or a write failure. SIGHUP (the
 //! SSH session closing) is ignored: recording outlives the terminal.
 
+pub mod fade_alarm;
+pub mod live;
 pub mod lms_task;
 pub mod run_state;
 pub mod serial_task;

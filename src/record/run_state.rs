@@ -74,6 +74,8 @@ pub struct Shared {
     pub survey: SurveyFile,
     pub status: Mutex<Status>,
     pub clocks: Mutex<BTreeMap<String, ClockTracker>>,
+    /// Latest scans and the road monitor with its marker-fade alarm (console's live view).
+    pub live: Mutex<super::live::Live>,
     run: RwLock<Option<ActiveRun>>,
     max_bytes: Option<u64>,
 }
@@ -112,13 +114,16 @@ impl Shared {
             nav: NavStatus::default(),
             timesync: Vec::new(),
             events: Default::default(),
+            live: None,
         };
+        let live = super::live::Live::new(&survey);
         Self {
             clock: HostClock::now(),
             sensors,
             survey,
             status: Mutex::new(status),
             clocks: Mutex::new(BTreeMap::new()),
+            live: Mutex::new(live),
             run: RwLock::new(None),
             max_bytes,
         }
@@ -321,8 +326,13 @@ impl Shared {
     }
 
     /// Writes an event to the run (if one is open) and to the status.
-    pub fn event(&self, event: Event) {
+    pub fn event(&self, mut event: Event) {
         let now = Instant::now();
+        if let Ok(st) = self.status.lock() {
+            event.chainage_m = event.chainage_m.or(st.nav.odometer.distance_m);
+            event.lat_deg = event.lat_deg.or(st.nav.gps.lat_deg);
+            event.lon_deg = event.lon_deg.or(st.nav.gps.lon_deg);
+        }
         let json = serde_json::to_value(&event).unwrap_or(Value::Null);
         if let Ok(mut st) = self.status.lock() {
             let mut shown = json.clone();
@@ -428,7 +438,15 @@ impl Shared {
             nav: NavStatus::default(),
             timesync: Vec::new(),
             events: Default::default(),
+            live: None,
         }
+    }
+
+    /// A status snapshot with the live view (scans, markings, fade alarm) attached.
+    pub fn snapshot_live(&self) -> Status {
+        let mut st = self.snapshot();
+        st.live = self.live.lock().ok().map(|l| l.view());
+        st
     }
 
     /// The writer's error, once it has failed (disk full, size limit, I/O).

@@ -270,6 +270,9 @@ pub struct Status {
     pub nav: NavStatus,
     pub timesync: Vec<ClockEstimate>,
     pub events: VecDeque<Value>,
+    /// Latest scans, markings and fade alarm; only for `subscribe` with `live: true`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub live: Option<super::live::LiveView>,
 }
 
 impl Status {

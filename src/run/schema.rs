@@ -213,6 +213,17 @@ pub struct Event {
     /// Length of a gap.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration_ns: Option<u64>,
+    /// Odometer distance since the recorder started, m (the recorder stamps it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chainage_m: Option<f64>,
+    /// Last GPS position, WGS84 degrees (the recorder stamps it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat_deg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon_deg: Option<f64>,
+    /// What an alarm measured (marker fade: lateral position, remission, fade index).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<serde_json::Value>,
 }
 
 impl Event {
@@ -224,6 +235,10 @@ impl Event {
             text: text.into(),
             count: None,
             duration_ns: None,
+            chainage_m: None,
+            lat_deg: None,
+            lon_deg: None,
+            detail: None,
         }
     }
 
