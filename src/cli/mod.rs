@@ -1,5 +1,6 @@
 //! Command-line verbs of the `roadscan` binary; each verb lives in its own file.
 
+mod console;
 mod decode;
 mod demo;
 mod info;
@@ -38,6 +39,8 @@ pub enum Command {
     Demo(demo::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
+    /// The field console (TUI): attach to the recorder; `--sim SCENE` starts emulator + recorder.
+    Console(console::Args),
     /// Record a survey run (the acquisition daemon): sensors of the survey file into one MCAP run.
     Record(record::Args),
     /// Status of the running recorder (over its control socket).
@@ -58,6 +61,7 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Lms(args) => lms::run(args),
         Command::Decode(args) => decode::run(args),
         Command::Demo(args) => demo::run(args),
+        Command::Console(args) => console::run(args),
         Command::Recover(args) => recover::run(args),
         Command::Record(args) => record::run(args, cli.verbose),
         Command::Status(args) => status::status(args),

@@ -56,7 +56,9 @@ pub async fn run(
         LmsDialect::ColaB => Dialect::ColaB,
         LmsDialect::ColaA => Dialect::ColaA,
     };
-    let options = ClientOptions::new(model(&cfg), dialect);
+    let mut options = ClientOptions::new(model(&cfg), dialect);
+    // The road monitor finds markings by their remission: ask the LMS1xx for RSSI1.
+    options.content.remission = true;
     let mut wanted = match settings(&cfg) {
         Ok(s) => s,
         Err(e) => {

@@ -1,0 +1,440 @@
+//! `roadscan console`: the field console. Attaches to the running recorder over its control
+//! socket, starting one with `--config` if none runs; `--sim SCENE` brings up the emulator and
+//! the recorder first (detached, in their own sessions, logs in the runs directory), so they
+//! outlive the console and the SSH session. The terminal is set up and restored only here.
+
+use std::io::Write;
+use std::os::unix::process::CommandExt;
+use std::path::{Path, PathBuf};
+use std::process::{ExitCode, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+use anyhow::{bail, Context as _};
+use crossterm::event::{Event, EventStream};
+use crossterm::terminal::{self, EnterAlternateScreen, LeaveAlternateScreen};
+use futures::StreamExt as _;
+use ratatui::backend::CrosstermBackend;
+use ratatui::Terminal;
+use roadscan::console::theme::{Palette, Theme};
+use roadscan::console::update::{STATUS_HZ, STATUS_HZ_LOW_BANDWIDTH};
+use roadscan::console::{update, Cmd, Model, Msg, RecorderStatus};
+use roadscan::control::{default_socket, ControlClient, Request};
+use roadscan::record::sim_state;
+use roadscan::survey::{LmsModel, SurveyFile};
+use serde_json::Value;
+use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader};
+use tokio::sync::{mpsc, watch};
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Survey configuration for a recorder started by the console (none running, or --sim).
+    #[arg(long, value_name = "PATH")]
+    pub config: Option<PathBuf>,
+    /// Training/demo: start the emulator on this scene (samples/scenes/NAME.toml or a path),
+    /// then a recorder on it (with --config, default samples/survey.toml), then attach.
+    #[arg(long, value_name = "SCENE")]
+    pub sim: Option<String>,
+    /// Where runs started by the console go: <DIR>/<UTC date-time>.mcap, logs beside them.
+    #[arg(long, value_name = "DIR", default_value = "runs")]
+    pub runs_dir: PathBuf,
+    /// Control socket (default: the survey's run.socket, else $XDG_RUNTIME_DIR/roadscan/
+    /// control.sock or /tmp/roadscan-$UID/control.sock).
+    #[arg(long, value_name = "PATH")]
+    pub socket: Option<PathBuf>,
+    /// The emulator's state file (passed to the emulator and the recorder with --sim).
+    #[arg(long, value_name = "PATH")]
+    pub sim_state: Option<PathBuf>,
+    /// Low-bandwidth mode: 1 frame/s, no canvas, no animation, status at 1 Hz.
+    #[arg(long)]
+    pub low_bandwidth: bool,
+    /// Colours: auto (from TERM/COLORTERM), 256 or 16.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "256", "16"])]
+    pub colors: String,
+}
+
+/// Frame period, normal and low-bandwidth.
+const FRAME: Duration = Duration::from_millis(200);
+const FRAME_LOW_BANDWIDTH: Duration = Duration::from_secs(1);
+/// How long to wait for the emulator and the recorder to come up.
+const START_TIMEOUT: Duration = Duration::from_secs(15);
+
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let survey_path = args
+        .config
+        .clone()
+        .or_else(|| args.sim.is_some().then(|| PathBuf::from("samples/survey.toml")));
+    let survey = survey_path
+        .as_deref()
+        .map(SurveyFile::load)
+        .transpose()?;
+    let socket = args
+        .socket
+        .clone()
+        .or_else(|| survey.as_ref().and_then(|s| s.survey.run.socket.clone()))
+        .unwrap_or_else(default_socket);
+    let running = std::os::unix::net::UnixStream::connect(&socket).is_ok();
+    let mut started = Vec::new();
+    if !running {
+        if let (Some(survey), Some(path)) = (&survey, &survey_path) {
+            started = start_processes(&args, survey, path, &socket)?;
+        }
+    }
+    let palette = match args.colors.as_str() {
+        "256" => Palette::Indexed256,
+        "16" => Palette::Ansi16,
+        _ => Palette::detect(
+            std::env::var("TERM").ok().as_deref(),
+            std::env::var("COLORTERM").ok().as_deref(),
+        ),
+    };
+    let mut model = Model::new(Theme::new(palette), args.low_bandwidth);
+    for line in started {
+        model.log(line);
+    }
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    install_panic_hook();
+    terminal::enable_raw_mode().context("cannot put the terminal in raw mode")?;
+    let mut stdout = std::io::stdout();
+    let setup = crossterm::execute!(stdout, EnterAlternateScreen, crossterm::cursor::Hide);
+    let result = match setup {
+        Ok(()) => match Terminal::new(CrosstermBackend::new(std::io::stdout())) {
+            Ok(term) => runtime.block_on(event_loop(term, model, socket)),
+            Err(e) => Err(e.into()),
+        },
+        Err(e) => Err(e.into()),
+    };
+    restore_terminal();
+    result.map(|()| {
+        println!("console detached; the recorder goes on (`roadscan status`, `roadscan stop`)");
+        ExitCode::SUCCESS
+    })
+}
+
+fn restore_terminal() {
+    let _ = terminal::disable_raw_mode();
+    let _ = crossterm::execute!(
+        std::io::stdout(),
+        LeaveAlternateScreen,
+        crossterm::cursor::Show
+    );
+}
+
+fn install_panic_hook() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        restore_terminal();
+        previous(info);
+    }));
+}
+
+type Term = Terminal<CrosstermBackend<std::io::Stdout>>;
+
+async fn event_loop(mut term: Term, mut model: Model, socket: PathBuf) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let (tx, mut rx) = mpsc::channel::<Msg>(32);
+    let rate = if model.low_bandwidth {
+        STATUS_HZ_LOW_BANDWIDTH
+    } else {
+        STATUS_HZ
+    };
+    let (rate_tx, rate_rx) = watch::channel(rate);
+    tokio::spawn(subscription(socket.clone(), rate_rx, tx.clone(), start));
+    let mut events = EventStream::new();
+    let mut frame = tokio::time::interval(if model.low_bandwidth {
+        FRAME_LOW_BANDWIDTH
+    } else {
+        FRAME
+    });
+    frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let mut draw_ms = 0.0;
+    loop {
+        let msg = tokio::select! {
+            _ = frame.tick() => {
+                let t0 = Instant::now();
+                term.draw(|f| f.render_widget(&model, f.area()))?;
+                draw_ms = t0.elapsed().as_secs_f64() * 1e3;
+                Msg::Tick { draw_ms, now_s: start.elapsed().as_secs_f64() }
+            }
+            ev = events.next() => match ev {
+                Some(Ok(Event::Key(k))) => Msg::Key(k),
+                Some(Ok(Event::Resize(..))) => { term.autoresize()?; continue; }
+                Some(Ok(_)) => continue,
+                Some(Err(e)) => return Err(e.into()),
+                None => return Ok(()),
+            },
+            Some(m) = rx.recv() => m,
+        };
+        let was_key = matches!(msg, Msg::Key(_));
+        let low = model.low_bandwidth;
+        if let Some(cmd) = update(&mut model, msg) {
+            match cmd {
+                Cmd::Quit => return Ok(()),
+                Cmd::Bell => {
+                    let mut out = std::io::stdout();
+                    let _ = out.write_all(b"\x07");
+                    let _ = out.flush();
+                }
+                Cmd::Resubscribe { rate_hz } => {
+                    let _ = rate_tx.send(rate_hz);
+                }
+                Cmd::Send { request, what } => {
+                    let tx = tx.clone();
+                    let socket = socket.clone();
+                    tokio::task::spawn_blocking(move || {
+                        let result = ControlClient::connect(&socket)
+                            .and_then(|mut c| c.request(&request))
+                            .map(|v| answer_text(&v))
+                            .map_err(|e| e.to_string());
+                        let _ = tx.blocking_send(Msg::Answer { what, result });
+                    });
+                }
+            }
+        }
+        if model.low_bandwidth != low {
+            frame = tokio::time::interval(if model.low_bandwidth {
+                FRAME_LOW_BANDWIDTH
+            } else {
+                FRAME
+            });
+            frame.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            term.clear()?;
+        }
+        if was_key {
+            term.draw(|f| f.render_widget(&model, f.area()))?;
+        }
+        let _ = draw_ms;
+    }
+}
+
+fn answer_text(v: &Value) -> String {
+    v.get("detail")
+        .and_then(Value::as_str)
+        .or_else(|| v.get("cmd").and_then(Value::as_str))
+        .unwrap_or("ok")
+        .to_owned()
+}
+
+/// The status subscription: reconnects every second while the recorder is away, and again
+/// with the new rate when low-bandwidth mode changes it.
+async fn subscription(
+    socket: PathBuf,
+    mut rate: watch::Receiver<f64>,
+    tx: mpsc::Sender<Msg>,
+    start: Instant,
+) {
+    loop {
+        let rate_hz = *rate.borrow_and_update();
+        let why = match subscribe_once(&socket, rate_hz, &tx, &mut rate, start).await {
+            Ok(()) => continue,
+            Err(e) => e,
+        };
+        if tx.send(Msg::LinkLost(why)).await.is_err() {
+            return;
+        }
+        tokio::select! {
+            _ = tokio::time::sleep(Duration::from_secs(1)) => {}
+            _ = rate.changed() => {}
+        }
+    }
+}
+
+/// One subscription; `Ok` when the rate changed (resubscribe), `Err` when the link broke.
+async fn subscribe_once(
+    socket: &Path,
+    rate_hz: f64,
+    tx: &mpsc::Sender<Msg>,
+    rate: &mut watch::Receiver<f64>,
+    start: Instant,
+) -> Result<(), String> {
+    let mut stream = tokio::net::UnixStream::connect(socket)
+        .await
+        .map_err(|e| format!("{}: {e}", socket.display()))?;
+    let req = serde_json::to_string(&Request::Subscribe {
+        rate_hz,
+        live: true,
+    })
+    .map_err(|e| e.to_string())?;
+    stream
+        .write_all(format!("{req}\n").as_bytes())
+        .await
+        .map_err(|e| e.to_string())?;
+    let mut lines = BufReader::new(stream).lines();
+    loop {
+        let line = tokio::select! {
+            l = lines.next_line() => l.map_err(|e| e.to_string())?,
+            _ = rate.changed() => return Ok(()),
+        };
+        let Some(line) = line else {
+            return Err("the recorder closed the connection".into());
+        };
+        let v: Value = serde_json::from_str(&line).map_err(|e| format!("bad status: {e}"))?;
+        if v.get("type").and_then(Value::as_str) == Some("error") {
+            return Err(v.get("error").and_then(Value::as_str).unwrap_or("error").into());
+        }
+        let status = RecorderStatus::from_json(&v).map_err(|e| format!("bad status: {e}"))?;
+        let msg = Msg::Status {
+            status: Box::new(status),
+            now_s: start.elapsed().as_secs_f64(),
+        };
+        if tx.send(msg).await.is_err() {
+            return Ok(());
+        }
+    }
+}
+
+/// `YYYYMMDDTHHMMSSZ` of now (UTC), for run names.
+fn utc_stamp() -> String {
+    let secs = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm, proleptic Gregorian).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+fn detached(args: &[&std::ffi::OsStr], log: &Path) -> anyhow::Result<u32> {
+    let exe = std::env::current_exe().context("cannot find the roadscan binary")?;
+    let out = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+        .with_context(|| format!("cannot open {}", log.display()))?;
+    let err = out.try_clone()?;
+    let mut cmd = std::process::Command::new(exe);
+    cmd.args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::from(out))
+        .stderr(Stdio::from(err));
+    // SAFETY: setsid is async-signal-safe; it only detaches the child from our terminal.
+    unsafe {
+        cmd.pre_exec(|| {
+            if libc::setsid() < 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    Ok(cmd.spawn().context("cannot start a roadscan process")?.id())
+}
+
+fn scene_path(scene: &str) -> PathBuf {
+    let p = PathBuf::from(scene);
+    if p.exists() {
+        return p;
+    }
+    PathBuf::from("samples/scenes").join(format!("{scene}.toml"))
+}
+
+fn wait_until(what: &str, mut ready: impl FnMut() -> bool) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    while !ready() {
+        if t0.elapsed() > START_TIMEOUT {
+            bail!("{what} did not come up within {} s", START_TIMEOUT.as_secs());
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    Ok(())
+}
+
+/// Starts the emulator (with `--sim`) and the recorder, detached; lines for the event log.
+fn start_processes(
+    args: &Args,
+    survey: &SurveyFile,
+    survey_path: &Path,
+    socket: &Path,
+) -> anyhow::Result<Vec<String>> {
+    std::fs::create_dir_all(&args.runs_dir)
+        .with_context(|| format!("cannot create {}", args.runs_dir.display()))?;
+    let stamp = utc_stamp();
+    let run = args.runs_dir.join(format!("{stamp}.mcap"));
+    let state = args
+        .sim_state
+        .clone()
+        .or_else(|| survey.survey.sim.state_file.clone())
+        .unwrap_or_else(sim_state::default_state_file);
+    let mut log = Vec::new();
+    let mut sim_pid = None;
+    if let Some(scene) = &args.sim {
+        let scene = scene_path(scene);
+        if !scene.exists() {
+            bail!("no scene {} (samples/scenes/*.toml)", scene.display());
+        }
+        let _ = std::fs::remove_file(&state);
+        let mut a: Vec<std::ffi::OsString> = vec!["sim".into(), "--scene".into(), scene.clone().into()];
+        for l in &survey.survey.lms {
+            let flag = match l.model {
+                LmsModel::Lms111 => "--lms111",
+                LmsModel::Lms400 => "--lms400",
+            };
+            a.push(flag.into());
+            a.push(l.address.clone().into());
+        }
+        a.push("--state".into());
+        a.push(state.clone().into());
+        let refs: Vec<&std::ffi::OsStr> = a.iter().map(|s| s.as_os_str()).collect();
+        let pid = detached(&refs, &args.runs_dir.join(format!("{stamp}.sim.log")))?;
+        wait_until("the emulator", || {
+            std::fs::read_to_string(&state)
+                .ok()
+                .and_then(|t| serde_json::from_str::<Value>(&t).ok())
+                .and_then(|v| v.get("pid").and_then(Value::as_u64))
+                == Some(u64::from(pid))
+        })?;
+        log.push(format!("emulator started: pid {pid}, scene {}", scene.display()));
+        sim_pid = Some(pid);
+    }
+    let a: Vec<std::ffi::OsString> = vec![
+        "record".into(),
+        "--config".into(),
+        survey_path.into(),
+        "--out".into(),
+        run.clone().into(),
+        "--socket".into(),
+        socket.into(),
+        "--sim-state".into(),
+        state.into(),
+    ];
+    let refs: Vec<&std::ffi::OsStr> = a.iter().map(|s| s.as_os_str()).collect();
+    let rec = detached(&refs, &run.with_extension("log"))?;
+    wait_until("the recorder", || {
+        std::os::unix::net::UnixStream::connect(socket).is_ok()
+    })?;
+    log.push(format!("recorder started: pid {rec}, run {}", run.display()));
+    if let Some(sim) = sim_pid {
+        // The emulator lives as long as the recorder: `roadscan stop` ends both.
+        let watch = format!("while kill -0 {rec} 2>/dev/null; do sleep 1; done; kill {sim}");
+        let mut cmd = std::process::Command::new("sh");
+        cmd.arg("-c")
+            .arg(watch)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        // SAFETY: as in `detached`.
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::setsid();
+                Ok(())
+            });
+        }
+        cmd.spawn().context("cannot start the emulator's watchdog")?;
+    }
+    Ok(log)
+}

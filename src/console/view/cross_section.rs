@@ -1,0 +1,91 @@
+//! Live cross-section of both scanners in the vehicle frame (behind the vehicle looking
+//! forward: its left on the left), the scanners drawn at their calibration offsets; a ratatui
+//! `Canvas`. Low-bandwidth mode draws a one-line summary instead (a canvas repaints each frame).
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::style::Color;
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::canvas::{Canvas, Line as CanvasLine, Points};
+use ratatui::widgets::{Paragraph, Widget};
+
+use super::panel;
+use crate::console::model::Model;
+
+pub struct CrossSection<'a>(pub &'a Model);
+
+/// Half the width shown, m (a two-lane road with kerbs).
+pub const HALF_WIDTH_M: f64 = 8.0;
+/// Height shown, m (tunnel ceilings up to ~6 m).
+pub const TOP_M: f64 = 6.5;
+
+/// Screen x of a vehicle-frame lateral position (y left → screen left).
+pub fn screen_x(y_m: f64) -> f64 {
+    -y_m
+}
+
+impl Widget for CrossSection<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let m = self.0;
+        let t = &m.theme;
+        let live = m.status.as_ref().and_then(|s| s.live.as_ref());
+        if m.low_bandwidth {
+            let text = live.map_or("no live scans".into(), |l| {
+                l.scans
+                    .iter()
+                    .map(|s| format!("{} {} pts", s.model, s.points.len()))
+                    .collect::<Vec<_>>()
+                    .join("  ")
+            });
+            Paragraph::new(Line::styled(text, t.value))
+                .block(panel(m, "Cross-section"))
+                .render(area, buf);
+            return;
+        }
+        let scans: Vec<(Color, Vec<(f64, f64)>, (f64, f64))> = live
+            .map(|l| {
+                l.scans
+                    .iter()
+                    .map(|s| {
+                        let colour = if s.model == "LMS400" { t.lms400 } else { t.lms111 };
+                        let pts = s
+                            .points
+                            .iter()
+                            .map(|p| (screen_x(f64::from(p[0]) / 1e3), f64::from(p[1]) / 1e3))
+                            .collect();
+                        let o = (
+                            screen_x(f64::from(s.origin_mm[0]) / 1e3),
+                            f64::from(s.origin_mm[1]) / 1e3,
+                        );
+                        (colour, pts, o)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let markings: Vec<(f64, f64)> = live
+            .map(|l| l.markings.iter().map(|k| (screen_x(k.lateral_m), 0.0)).collect())
+            .unwrap_or_default();
+        let road = t.road;
+        let marking = t.marking;
+        Canvas::default()
+            .block(panel(m, "Cross-section (vehicle frame, m)"))
+            .marker(Marker::Braille)
+            .x_bounds([-HALF_WIDTH_M, HALF_WIDTH_M])
+            .y_bounds([-0.5, TOP_M])
+            .paint(move |ctx| {
+                ctx.draw(&CanvasLine::new(-HALF_WIDTH_M, 0.0, HALF_WIDTH_M, 0.0, road));
+                for (colour, pts, _) in &scans {
+                    ctx.draw(&Points::new(pts, *colour));
+                }
+                ctx.layer();
+                for (colour, _, o) in &scans {
+                    ctx.print(o.0, o.1, Line::styled("◆", *colour));
+                }
+                for &(x, _) in &markings {
+                    ctx.print(x, 0.0, Line::styled("▲", marking));
+                }
+            })
+            .render(area, buf);
+    }
+}

@@ -1,0 +1,52 @@
+//! LMS settings panel: model, scan frequency and angular resolution per scanner, the draft the
+//! keys are preparing, and the device's answer to the last change.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Widget, Wrap};
+
+use super::{opt, panel};
+use crate::console::model::Model;
+
+pub struct LmsSettings<'a>(pub &'a Model);
+
+impl Widget for LmsSettings<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let m = self.0;
+        let t = &m.theme;
+        let block = panel(m, "LMS settings");
+        let mut lines = Vec::new();
+        if let Some(st) = &m.status {
+            for (i, s) in st.scanners().enumerate() {
+                let sel = i == m.selected_scanner;
+                let lms = s.lms.unwrap_or_default();
+                lines.push(Line::from(vec![
+                    Span::styled(if sel { "▶" } else { " " }, t.title),
+                    Span::styled(format!("{:<7}", s.kind.to_uppercase()), t.label),
+                    Span::styled(
+                        format!("{:>4} Hz {:>6}°", opt(lms.frequency_hz, 0), opt(lms.resolution_deg, 4)),
+                        t.value,
+                    ),
+                ]));
+                if sel {
+                    if let Some(d) = m.draft {
+                        lines.push(Line::styled(
+                            format!(" → {} Hz {}° Enter", d.frequency_hz, d.resolution_deg),
+                            t.warn,
+                        ));
+                    }
+                }
+            }
+        }
+        match &m.settings_answer {
+            Some(Ok(a)) => lines.push(Line::styled(a.clone(), t.ok)),
+            Some(Err(e)) => lines.push(Line::styled(e.clone(), t.bad)),
+            None => {}
+        }
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: true })
+            .block(block)
+            .render(area, buf);
+    }
+}
