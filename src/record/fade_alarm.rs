@@ -22,6 +22,9 @@ pub struct FadeAlarmConfig {
     /// Scans without a faded marking before the alarm can fire again (25 scans at 50 Hz =
     /// 0.5 s, about 8 m at 60 km/h: the next marking, not the same one).
     pub rearm_scans: u32,
+    /// Widest stripe taken for paint, m: painted lines and symbol strokes are 0.08–0.3 m
+    /// (thesis §4.4); the stripe finder also reports kerb tops and footpaths, 0.5 m and wider.
+    pub max_width_m: f64,
 }
 
 impl Default for FadeAlarmConfig {
@@ -30,6 +33,7 @@ impl Default for FadeAlarmConfig {
             threshold: FadeConfig::default().flag_above,
             confirm_scans: 2,
             rearm_scans: 25,
+            max_width_m: 0.45,
         }
     }
 }
@@ -73,9 +77,11 @@ impl FadeAlarm {
     }
 
     /// The most faded marking past the threshold in one scan's stripes, if any.
-    pub fn worst(stripes: &[ScoredStripe], threshold: f64) -> Option<FadeAlarmHit> {
+    pub fn worst(stripes: &[ScoredStripe], cfg: &FadeAlarmConfig) -> Option<FadeAlarmHit> {
+        let threshold = cfg.threshold;
         stripes
             .iter()
+            .filter(|s| s.stripe.width_m() <= cfg.max_width_m)
             .filter_map(|s| s.fade.map(|f| (s, f)))
             .filter(|(_, f)| *f > threshold)
             .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -91,7 +97,7 @@ impl FadeAlarm {
 
     /// One scan's stripes; `Some` exactly when the alarm fires on this scan.
     pub fn observe(&mut self, stripes: &[ScoredStripe]) -> Option<FadeAlarmHit> {
-        match Self::worst(stripes, self.cfg.threshold) {
+        match Self::worst(stripes, &self.cfg) {
             Some(hit) => {
                 self.quiet = 0;
                 self.streak = self.streak.saturating_add(1);
@@ -151,6 +157,17 @@ mod tests {
         }
         assert_eq!(a.observe(&worn), None);
         assert!(a.observe(&worn).is_some(), "a new faded marking rings again");
+    }
+
+    #[test]
+    fn a_kerb_top_is_not_paint() {
+        let mut a = FadeAlarm::new(FadeAlarmConfig::default());
+        let mut kerb = stripe(-5.2, Some(0.8));
+        kerb.stripe.right_y_m = -5.5;
+        kerb.stripe.left_y_m = -4.9;
+        for _ in 0..10 {
+            assert_eq!(a.observe(&[kerb]), None);
+        }
     }
 
     #[test]
