@@ -13,6 +13,9 @@ pub mod theme;
 pub mod update;
 pub mod view;
 
+#[cfg(test)]
+mod console_tests;
+
 pub use model::{Model, RecorderStatus};
 pub use msg::{Cmd, Msg};
 pub use update::update;

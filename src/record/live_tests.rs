@@ -55,7 +55,7 @@ pub(crate) fn drive(scene_text: &str, seconds: f64, mut each: impl FnMut(&mut Li
 
 /// A straight 200 m road without kerbs, fresh lines, one painted "8" on the lane's
 /// centre at 40 m with the given fade (the emulator's remission model: fade 0 fresh, 1 gone).
-fn scene(fade: f64) -> String {
+pub(crate) fn scene(fade: f64) -> String {
     format!(
         r#"
 name = "fade-test"

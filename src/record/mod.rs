@@ -7,7 +7,7 @@ pub mod fade_alarm;
 pub mod live;
 pub mod lms_task;
 #[cfg(test)]
-mod live_tests;
+pub(crate) mod live_tests;
 pub mod run_state;
 pub mod serial_task;
 pub mod sim_state;

@@ -44,7 +44,8 @@ impl Widget for Events<'_> {
             Line::styled(describe(e), style)
         });
         let own = m.log.iter().map(|l| Line::styled(format!("› {l}"), t.dim));
-        let mut lines: Vec<Line> = recorder.chain(own).collect();
+        // The recorder's events last: they are the run's record, the console's lines are asides.
+        let mut lines: Vec<Line> = own.chain(recorder).collect();
         let skip = lines.len().saturating_sub(rows);
         lines.drain(..skip);
         Paragraph::new(lines).block(block).render(area, buf);
