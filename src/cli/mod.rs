@@ -8,8 +8,8 @@ mod lms;
 mod record;
 mod recover;
 mod sim;
-mod status;
 mod sim_scene;
+mod status;
 
 use std::process::ExitCode;
 
