@@ -34,6 +34,9 @@ pub struct Args {
     /// then a recorder on it (with --config, default samples/survey.toml), then attach.
     #[arg(long, value_name = "SCENE")]
     pub sim: Option<String>,
+    /// Emulator settings (mounts, noise) for --sim, e.g. samples/sim-road-monitor.toml.
+    #[arg(long, value_name = "PATH", requires = "sim")]
+    pub sim_settings: Option<PathBuf>,
     /// Where runs started by the console go: <DIR>/<UTC date-time>.mcap, logs beside them.
     #[arg(long, value_name = "DIR", default_value = "runs")]
     pub runs_dir: PathBuf,
@@ -386,6 +389,10 @@ fn start_processes(
             };
             a.push(flag.into());
             a.push(l.address.clone().into());
+        }
+        if let Some(p) = &args.sim_settings {
+            a.push("--settings".into());
+            a.push(p.into());
         }
         a.push("--state".into());
         a.push(state.clone().into());

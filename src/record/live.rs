@@ -299,7 +299,12 @@ pub fn on_scan(shared: &Shared, index: usize, scan: &Scan, at: Instant) {
         hit.fade, hit.threshold, hit.lateral_m, hit.remission, hit.road_remission
     );
     let mut event = Event::new(EventKind::Alarm, text).label("marker_fade");
-    event.detail = serde_json::to_value(hit).ok();
+    event.detail = serde_json::to_value(hit).ok().map(|mut d| {
+        if let Some(o) = d.as_object_mut() {
+            o.insert("latency_ms".into(), latency_ms.into());
+        }
+        d
+    });
     if let Ok(mut live) = shared.live.lock() {
         let count = live.alarms() + 1;
         live.alarmed(LiveAlarm {
