@@ -27,7 +27,9 @@ tmux -L $L pipe-pane -t normal "cat > $D/normal.out"
 tmux -L $L pipe-pane -t low "cat > $D/low.out"
 pid_n=$(tmux -L $L display -p -t normal '#{pane_pid}')
 pid_l=$(tmux -L $L display -p -t low '#{pane_pid}')
-cpu() { ps -o times= -p "$1" | tr -d ' '; }
+# CPU time in clock ticks (utime + stime of /proc/PID/stat; the name may hold spaces).
+cpu() { awk '{sub(/^.*\) /, ""); print $12 + $13}' "/proc/$1/stat"; }
+HZ=$(getconf CLK_TCK)
 c0n=$(cpu "$pid_n"); c0l=$(cpu "$pid_l")
 # Every alarm's latency, from the recorder's live view (each new alarm count once).
 python3 - "$SOCK" > "$D/alarms.jsonl" <<'PY' &
@@ -45,8 +47,8 @@ sleep "$SECS"
 c1n=$(cpu "$pid_n"); c1l=$(cpu "$pid_l")
 bn=$(stat -c %s "$D/normal.out"); bl=$(stat -c %s "$D/low.out")
 echo "terminal output over $SECS s at 80x24 (live data):"
-echo "  normal:        $bn bytes = $((bn / SECS)) B/s   console CPU $(( (c1n - c0n) * 100 / SECS )) % of a core ($((c1n - c0n)) s)"
-echo "  low-bandwidth: $bl bytes = $((bl / SECS)) B/s   console CPU $(( (c1l - c0l) * 100 / SECS )) % of a core ($((c1l - c0l)) s)"
+echo "  normal:        $bn bytes = $((bn / SECS)) B/s   console CPU $(python3 -c "print(f'{($c1n-$c0n)/$HZ/$SECS*100:.1f}')") % of a core"
+echo "  low-bandwidth: $bl bytes = $((bl / SECS)) B/s   console CPU $(python3 -c "print(f'{($c1l-$c0l)/$HZ/$SECS*100:.1f}')") % of a core"
 "$RS" stop --socket "$SOCK" >/dev/null
 for _ in $(seq 40); do [ -S "$SOCK" ] || break; sleep 0.25; done
 sleep 0.5

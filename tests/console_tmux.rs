@@ -23,25 +23,50 @@ struct Tmux {
 
 impl Tmux {
     fn new() -> Self {
-        let ok = Command::new("tmux").arg("-V").output().is_ok_and(|o| o.status.success());
+        let ok = Command::new("tmux")
+            .arg("-V")
+            .output()
+            .is_ok_and(|o| o.status.success());
         assert!(
             ok,
             "tmux is not installed: this test drives the console in tmux (apt-get install tmux; .ci/run installs it)"
         );
-        Self { server: format!("roadscan-test-{}", std::process::id()) }
+        Self {
+            server: format!("roadscan-test-{}", std::process::id()),
+        }
     }
 
     fn tmux(&self, args: &[&str]) -> std::process::Output {
-        Command::new("tmux").arg("-L").arg(&self.server).args(args).output().unwrap()
+        Command::new("tmux")
+            .arg("-L")
+            .arg(&self.server)
+            .args(args)
+            .output()
+            .unwrap()
     }
 
     fn start(&self, session: &str, cmd: &str) {
-        let o = self.tmux(&["new-session", "-d", "-s", session, "-x", "100", "-y", "30", cmd]);
-        assert!(o.status.success(), "tmux: {}", String::from_utf8_lossy(&o.stderr));
+        let o = self.tmux(&[
+            "new-session",
+            "-d",
+            "-s",
+            session,
+            "-x",
+            "100",
+            "-y",
+            "30",
+            cmd,
+        ]);
+        assert!(
+            o.status.success(),
+            "tmux: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
 
     fn pane(&self, session: &str) -> String {
-        String::from_utf8_lossy(&self.tmux(&["capture-pane", "-p", "-t", session]).stdout).into_owned()
+        String::from_utf8_lossy(&self.tmux(&["capture-pane", "-p", "-t", session]).stdout)
+            .into_owned()
     }
 
     fn keys(&self, session: &str, keys: &[&str]) {
@@ -74,13 +99,20 @@ fn wait<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
         if let Some(v) = f() {
             return v;
         }
-        assert!(t0.elapsed() < Duration::from_secs(30), "timed out waiting for {what}");
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "timed out waiting for {what}"
+        );
         std::thread::sleep(Duration::from_millis(200));
     }
 }
 
 fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 fn status_json(socket: &Path, live: bool) -> serde_json::Value {
@@ -101,7 +133,12 @@ fn screen(m: &Model) -> String {
     t.draw(|f| f.render_widget(m, f.area())).unwrap();
     let b = t.backend().buffer().clone();
     (0..24)
-        .map(|y| (0..80).map(|x| b[(x, y)].symbol().to_owned()).collect::<String>() + "\n")
+        .map(|y| {
+            (0..80)
+                .map(|x| b[(x, y)].symbol().to_owned())
+                .collect::<String>()
+                + "\n"
+        })
         .collect()
 }
 
@@ -109,7 +146,8 @@ fn screen(m: &Model) -> String {
 fn console_in_tmux_drives_the_emulated_survey() {
     let tmux = Tmux::new();
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dir: PathBuf = std::env::temp_dir().join(format!("roadscan-console-{}", std::process::id()));
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("roadscan-console-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let (p111, p400) = (free_port(), free_port());
@@ -121,7 +159,11 @@ fn console_in_tmux_drives_the_emulated_survey() {
     std::fs::write(&survey_path, survey).unwrap();
     let socket = dir.join("control.sock");
     let runs = dir.join("runs");
-    let common = format!("--socket {} --sim-state {}", socket.display(), dir.join("sim.json").display());
+    let common = format!(
+        "--socket {} --sim-state {}",
+        socket.display(),
+        dir.join("sim.json").display()
+    );
     let console = format!(
         "cd {} && {BIN} console --sim urban-street --config {} --runs-dir {} {common}",
         root.display(),
@@ -129,19 +171,32 @@ fn console_in_tmux_drives_the_emulated_survey() {
         runs.display()
     );
     tmux.start("c1", &console);
-    tmux.wait_pane("c1", "the console showing both scanners streaming", &["LMS111", "LMS400", "streaming", "● REC"]);
+    tmux.wait_pane(
+        "c1",
+        "the console showing both scanners streaming",
+        &["LMS111", "LMS400", "streaming", "● REC"],
+    );
 
     // The panels, drawn from the live recorder's status on TestBackend.
     let mut m = Model::new(Theme::new(Palette::Indexed256), false);
     for i in 0..3 {
         let v = status_json(&socket, true);
         let status = Box::new(RecorderStatus::from_json(&v).unwrap());
-        update(&mut m, Msg::Status { status, now_s: f64::from(i) });
+        update(
+            &mut m,
+            Msg::Status {
+                status,
+                now_s: f64::from(i),
+            },
+        );
         std::thread::sleep(Duration::from_millis(600));
     }
     let s = screen(&m);
     assert!(s.contains("LMS111   streaming 50/50"), "{s}");
-    assert!(s.contains("fix GPS"), "emulator's GGA has fix quality 1:\n{s}");
+    assert!(
+        s.contains("fix GPS"),
+        "emulator's GGA has fix quality 1:\n{s}"
+    );
     // The scene's origin is -33.8700, 151.2100 and its route 300 m long.
     assert!(s.contains("lat -33.86") || s.contains("lat -33.87"), "{s}");
     // 40 km/h (the scene's speed) at 500 Hz: 22 mm between LMS400 scans.
@@ -152,8 +207,15 @@ fn console_in_tmux_drives_the_emulated_survey() {
     tmux.keys("c1", &["f", "r"]);
     tmux.wait_pane("c1", "the settings draft", &["25 Hz 0.25° Enter"]);
     tmux.keys("c1", &["Enter"]);
-    tmux.wait_pane("c1", "the device's answer", &["lms111: 25 Hz, 0.25°", "25 Hz 0.2500°"]);
-    let out = Command::new(BIN).args(["lms", &format!("127.0.0.1:{p111}"), "config"]).output().unwrap();
+    tmux.wait_pane(
+        "c1",
+        "the device's answer",
+        &["lms111: 25 Hz, 0.25°", "25 Hz 0.2500°"],
+    );
+    let out = Command::new(BIN)
+        .args(["lms", &format!("127.0.0.1:{p111}"), "config"])
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("25 Hz, 0.25°"), "emulator says: {text}");
 
@@ -168,7 +230,8 @@ fn console_in_tmux_drives_the_emulated_survey() {
             .iter()
             .filter_map(|e| e["label"].as_str().map(str::to_owned))
             .collect();
-        (labels.contains(&"bridge_start".into()) && labels.contains(&"bridge_end".into())).then_some(())
+        (labels.contains(&"bridge_start".into()) && labels.contains(&"bridge_end".into()))
+            .then_some(())
     });
 
     // Detach: the recording goes on.
@@ -178,16 +241,31 @@ fn console_in_tmux_drives_the_emulated_survey() {
     std::thread::sleep(Duration::from_millis(1500));
     let after = status_json(&socket, false);
     assert_eq!(after["recording"], true);
-    assert!(after["file_bytes"].as_u64().unwrap() > before, "the run stopped growing");
+    assert!(
+        after["file_bytes"].as_u64().unwrap() > before,
+        "the run stopped growing"
+    );
 
     // Reattach.
     tmux.start("c2", &format!("{BIN} console {common}"));
-    tmux.wait_pane("c2", "the reattached console", &["● REC", "LMS111", "streaming"]);
+    tmux.wait_pane(
+        "c2",
+        "the reattached console",
+        &["● REC", "LMS111", "streaming"],
+    );
     tmux.keys("c2", &["q"]);
 
     // Stop, then the marks are in the run with chainage and position.
-    let out = Command::new(BIN).args(["stop", "--socket"]).arg(&socket).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(BIN)
+        .args(["stop", "--socket"])
+        .arg(&socket)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     wait("the recorder to end", || (!socket.exists()).then_some(()));
     let run = std::fs::read_dir(&runs)
         .unwrap()
@@ -209,7 +287,10 @@ fn console_in_tmux_drives_the_emulated_survey() {
     let labels: Vec<&str> = marks.iter().filter_map(|m| m["label"].as_str()).collect();
     assert_eq!(labels, ["bridge_start", "bridge_end"], "{marks:?}");
     for m in &marks {
-        assert!(m["chainage_m"].as_f64().is_some() && m["lat_deg"].as_f64().is_some(), "{m}");
+        assert!(
+            m["chainage_m"].as_f64().is_some() && m["lat_deg"].as_f64().is_some(),
+            "{m}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

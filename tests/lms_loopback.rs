@@ -13,8 +13,8 @@ use roadscan::sensors::lms::client::{
 use roadscan::sensors::lms::{Dialect, Model, Reply, Request, ScanConfig, ScanConfigStatus};
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
+use roadscan::sim::slice::FlatRoad;
 
 /// An emulated scanner without range noise on a free loopback port (or on `addr`).
 async fn emulator(model: ScannerModel, addr: Option<SocketAddr>) -> LmsServer {

@@ -80,7 +80,11 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
     assert!(ev.success());
     // Subscribe at 10 Hz: three status lines arrive within half a second or so.
     let mut sub = ControlClient::connect(&socket).unwrap();
-    sub.send(&Request::Subscribe { rate_hz: 10.0, live: false }).unwrap();
+    sub.send(&Request::Subscribe {
+        rate_hz: 10.0,
+        live: false,
+    })
+    .unwrap();
     let t0 = std::time::Instant::now();
     for _ in 0..3 {
         assert_eq!(sub.next_answer().unwrap()["type"], "status");

@@ -17,18 +17,32 @@ fn load(name: &str) -> Scene {
 fn moore_park_tunnel_truth_matches_the_thesis() {
     let world = World::new(load("moore-park-tunnel"), &SimSettings::default(), 1).unwrap();
     let truth = world.truth();
-    let tunnel = truth.structures.iter().find(|s| s.name == "Moore Park tunnel").unwrap();
+    let tunnel = truth
+        .structures
+        .iter()
+        .find(|s| s.name == "Moore Park tunnel")
+        .unwrap();
     // Thesis Table 4.1 and §4.5: 4.55 m left (19.93 m, 1.81 m), 4.53 m right (82.60 m, 6.23 m).
     let l = &tunnel.lanes;
     assert_eq!(l.len(), 2);
     println!("{l:?}");
     assert!((l[0].min_clearance_m - 4.55).abs() < 0.005, "{:?}", l[0]);
     assert!((l[1].min_clearance_m - 4.53).abs() < 0.005, "{:?}", l[1]);
-    assert!((l[0].chainage_m - 19.93).abs() < 0.05 && (l[0].offset_from_left_border_m - 1.81).abs() < 0.02);
-    assert!((l[1].chainage_m - 82.60).abs() < 0.05 && (l[1].offset_from_left_border_m - 6.23).abs() < 0.02);
+    assert!(
+        (l[0].chainage_m - 19.93).abs() < 0.05
+            && (l[0].offset_from_left_border_m - 1.81).abs() < 0.02
+    );
+    assert!(
+        (l[1].chainage_m - 82.60).abs() < 0.05
+            && (l[1].offset_from_left_border_m - 6.23).abs() < 0.02
+    );
     assert!(l[0].vehicle_lane && !l[1].vehicle_lane);
     let apb = truth.structures.iter().find(|s| s.name == "APB").unwrap();
-    let apb_min = apb.lanes.iter().map(|x| x.min_clearance_m).fold(f64::INFINITY, f64::min);
+    let apb_min = apb
+        .lanes
+        .iter()
+        .map(|x| x.min_clearance_m)
+        .fold(f64::INFINITY, f64::min);
     assert!((apb_min - 4.43).abs() < 0.005, "{apb_min}");
 }
 

@@ -15,12 +15,16 @@ use roadscan::sim::vehicle::{rotation, wrap, GRAVITY_MPS2};
 use roadscan::sim::{Scene, SensorBytes, SimSensor, SimSettings, World};
 
 fn scene(name: &str) -> Scene {
-    Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("samples/scenes/{name}.toml"))).unwrap()
+    Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("samples/scenes/{name}.toml")))
+        .unwrap()
 }
 
 /// Serial sensors only (the scanners are tested by their own tests), at `noise_scale`.
 fn serial(noise_scale: f64) -> SimSettings {
-    let mut s = SimSettings { noise_scale, ..SimSettings::default() };
+    let mut s = SimSettings {
+        noise_scale,
+        ..SimSettings::default()
+    };
     s.lms111.enabled = false;
     s.lms400.enabled = false;
     s
@@ -37,7 +41,13 @@ fn nmea_decodes_with_the_nmea_crate_to_the_truth_within_the_noise_and_loses_fix_
     let msgs = run(&mut world);
     let model = world.model().clone();
     let t0 = model.t0_ns;
-    let tunnel = model.scene.structures.iter().find(|s| s.name == "Moore Park tunnel").unwrap().clone();
+    let tunnel = model
+        .scene
+        .structures
+        .iter()
+        .find(|s| s.name == "Moore Park tunnel")
+        .unwrap()
+        .clone();
     let (mut fixes, mut lost, mut rmc) = (0, 0, 0);
     let sigma = settings.gps.sigma_horizontal_m;
     for m in msgs.iter().filter(|m| m.sensor == SimSensor::Gps) {
@@ -55,8 +65,13 @@ fn nmea_decodes_with_the_nmea_crate_to_the_truth_within_the_noise_and_loses_fix_
                 }
                 let (lat, lon, h) = geodetic_from_enu(&model.scene.origin, truth.position_enu_m);
                 let dn = (g.latitude.unwrap() - lat).to_radians() * 6_371_000.0;
-                let de = (g.longitude.unwrap() - lon).to_radians() * 6_371_000.0 * lat.to_radians().cos();
-                assert!(dn.abs() < 5.0 * sigma && de.abs() < 5.0 * sigma, "{line}: {dn} {de}");
+                let de = (g.longitude.unwrap() - lon).to_radians()
+                    * 6_371_000.0
+                    * lat.to_radians().cos();
+                assert!(
+                    dn.abs() < 5.0 * sigma && de.abs() < 5.0 * sigma,
+                    "{line}: {dn} {de}"
+                );
                 let alt = f64::from(g.altitude.unwrap()) + f64::from(g.geoid_separation.unwrap());
                 assert!((alt - h).abs() < 5.0 * settings.gps.sigma_vertical_m);
                 fixes += 1;
@@ -64,14 +79,21 @@ fn nmea_decodes_with_the_nmea_crate_to_the_truth_within_the_noise_and_loses_fix_
             nmea::ParseResult::RMC(r) if !inside => {
                 let kn = f64::from(r.speed_over_ground.unwrap());
                 let v = truth.velocity_enu_mps;
-                assert!((kn * 1852.0 / 3600.0 - v[0].hypot(v[1])).abs() < 5.0 * settings.gps.sigma_speed_mps + 0.01, "{line}");
+                assert!(
+                    (kn * 1852.0 / 3600.0 - v[0].hypot(v[1])).abs()
+                        < 5.0 * settings.gps.sigma_speed_mps + 0.01,
+                    "{line}"
+                );
                 rmc += 1;
             }
             _ => {}
         }
     }
     // 38.5 s at 5 Hz: 28 s in the tunnel at 60 km/h.
-    assert!(fixes > 40 && lost > 130 && rmc == fixes, "{fixes} fixes, {lost} lost, {rmc} RMC");
+    assert!(
+        fixes > 40 && lost > 130 && rmc == fixes,
+        "{fixes} fixes, {lost} lost, {rmc} RMC"
+    );
 }
 
 /// Decoded IMU samples: (t_ns, euler deg, acc, gyro).
@@ -86,7 +108,9 @@ fn imu_samples(msgs: &[SensorBytes]) -> Vec<(u64, [f64; 3], [f64; 3], [f64; 3])>
             packets
                 .iter()
                 .find_map(|p| match p {
-                    Mtdata2Packet::Vector { id: i, values } if *i == id => Some([values[0], values[1], values[2]]),
+                    Mtdata2Packet::Vector { id: i, values } if *i == id => {
+                        Some([values[0], values[1], values[2]])
+                    }
                     _ => None,
                 })
                 .unwrap()
@@ -116,15 +140,25 @@ fn noiseless_imu_rates_and_forces_integrate_back_to_the_true_heading_and_velocit
         let r = rotation(roll, pitch, e[2].to_radians());
         let f = w[0].2;
         for k in 0..3 {
-            let a = r[k][0] * f[0] + r[k][1] * f[1] + r[k][2] * f[2] - if k == 2 { GRAVITY_MPS2 } else { 0.0 };
+            let a = r[k][0] * f[0] + r[k][1] * f[1] + r[k][2] * f[2]
+                - if k == 2 { GRAVITY_MPS2 } else { 0.0 };
             v[k] += a * dt;
         }
     }
     let last = model.trajectory.at(t(imu[imu.len() - 1].0));
     // The route turns 120 m / 600 m = 11.5°: the integrated heading ends within 0.05°.
-    assert!(wrap(yaw - last.yaw_rad).to_degrees().abs() < 0.05, "{} vs {}", yaw.to_degrees(), last.yaw_rad.to_degrees());
+    assert!(
+        wrap(yaw - last.yaw_rad).to_degrees().abs() < 0.05,
+        "{} vs {}",
+        yaw.to_degrees(),
+        last.yaw_rad.to_degrees()
+    );
     for k in 0..3 {
-        assert!((v[k] - last.velocity_enu_mps[k]).abs() < 0.05, "axis {k}: {v:?} vs {:?}", last.velocity_enu_mps);
+        assert!(
+            (v[k] - last.velocity_enu_mps[k]).abs() < 0.05,
+            "axis {k}: {v:?} vs {:?}",
+            last.velocity_enu_mps
+        );
     }
 }
 
@@ -140,10 +174,13 @@ fn noisy_gyro_heading_drifts_no_more_than_its_bias_and_noise_allow() {
     for w in imu.windows(2) {
         let (e, g) = (w[0].1, w[0].3);
         let roll = e[0].to_radians();
-        yaw += (t(w[1].0) - t(w[0].0)) * (g[1] * roll.sin() + g[2] * roll.cos()) / e[1].to_radians().cos();
+        yaw += (t(w[1].0) - t(w[0].0)) * (g[1] * roll.sin() + g[2] * roll.cos())
+            / e[1].to_radians().cos();
     }
     let span = t(imu[imu.len() - 1].0) - t(imu[0].0);
-    let err = wrap(yaw - model.trajectory.at(t(imu[imu.len() - 1].0)).yaw_rad).to_degrees().abs();
+    let err = wrap(yaw - model.trajectory.at(t(imu[imu.len() - 1].0)).yaw_rad)
+        .to_degrees()
+        .abs();
     let bias = world.imu_gyro_bias_rad_s().unwrap()[2].to_degrees().abs();
     // Bias × time plus 5σ of the integrated white noise (σ·dt·√N) plus the roll/pitch noise.
     let n = imu.len() as f64;
@@ -163,18 +200,34 @@ fn odometer_ticks_and_speed_follow_the_true_distance_with_the_scale_error() {
         let truth = model.trajectory.at((m.t_ns - model.t0_ns) as f64 * 1e-9);
         if m.bytes.first() == Some(&b'$') {
             let line = std::str::from_utf8(&m.bytes).unwrap();
-            let fields: Vec<&str> = line.trim_end().split('*').next().unwrap().split(',').collect();
+            let fields: Vec<&str> = line
+                .trim_end()
+                .split('*')
+                .next()
+                .unwrap()
+                .split(',')
+                .collect();
             let ticks: f64 = fields[2].parse().unwrap();
-            assert!((ticks / k - truth.distance_m).abs() <= 1.0 / k + 1e-9, "{line} vs {}", truth.distance_m);
+            assert!(
+                (ticks / k - truth.distance_m).abs() <= 1.0 / k + 1e-9,
+                "{line} vs {}",
+                truth.distance_m
+            );
             lines += 1;
         } else {
             let mut f = UbxFramer::new();
             f.push(&m.bytes);
             let frame = f.try_read().unwrap().unwrap();
-            let UbxMessage::EsfMeas(meas) = ubx::decode(&frame).unwrap() else { panic!() };
+            let UbxMessage::EsfMeas(meas) = ubx::decode(&frame).unwrap() else {
+                panic!()
+            };
             for v in meas.values {
                 if let EsfValue::SpeedMps(s) = v {
-                    assert!((s - truth.speed_mps() * (1.0 + settings.odometer.scale_error)).abs() < 2e-3, "{s}");
+                    assert!(
+                        (s - truth.speed_mps() * (1.0 + settings.odometer.scale_error)).abs()
+                            < 2e-3,
+                        "{s}"
+                    );
                     ubx_speeds += 1;
                 }
             }
@@ -186,10 +239,16 @@ fn odometer_ticks_and_speed_follow_the_true_distance_with_the_scale_error() {
 #[test]
 fn the_same_seed_gives_the_same_bytes_and_another_seed_other_bytes() {
     let take = |seed| -> Vec<SensorBytes> {
-        World::new(scene("pedestrian-bridge"), &SimSettings::default(), seed).unwrap().take(2500).collect()
+        World::new(scene("pedestrian-bridge"), &SimSettings::default(), seed)
+            .unwrap()
+            .take(2500)
+            .collect()
     };
     let (a, b, c) = (take(4), take(4), take(5));
     assert_eq!(a, b);
     assert_ne!(a, c);
-    assert!(a.iter().any(|m| m.sensor == SimSensor::Lms111) && a.iter().any(|m| m.sensor == SimSensor::Lms400));
+    assert!(
+        a.iter().any(|m| m.sensor == SimSensor::Lms111)
+            && a.iter().any(|m| m.sensor == SimSensor::Lms400)
+    );
 }

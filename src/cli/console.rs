@@ -62,14 +62,12 @@ const FRAME_LOW_BANDWIDTH: Duration = Duration::from_secs(1);
 const START_TIMEOUT: Duration = Duration::from_secs(15);
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let survey_path = args
-        .config
-        .clone()
-        .or_else(|| args.sim.is_some().then(|| PathBuf::from("samples/survey.toml")));
-    let survey = survey_path
-        .as_deref()
-        .map(SurveyFile::load)
-        .transpose()?;
+    let survey_path = args.config.clone().or_else(|| {
+        args.sim
+            .is_some()
+            .then(|| PathBuf::from("samples/survey.toml"))
+    });
+    let survey = survey_path.as_deref().map(SurveyFile::load).transpose()?;
     let socket = args
         .socket
         .clone()
@@ -275,7 +273,11 @@ async fn subscribe_once(
         };
         let v: Value = serde_json::from_str(&line).map_err(|e| format!("bad status: {e}"))?;
         if v.get("type").and_then(Value::as_str) == Some("error") {
-            return Err(v.get("error").and_then(Value::as_str).unwrap_or("error").into());
+            return Err(v
+                .get("error")
+                .and_then(Value::as_str)
+                .unwrap_or("error")
+                .into());
         }
         let status = RecorderStatus::from_json(&v).map_err(|e| format!("bad status: {e}"))?;
         let msg = Msg::Status {
@@ -350,7 +352,10 @@ fn wait_until(what: &str, mut ready: impl FnMut() -> bool) -> anyhow::Result<()>
     let t0 = Instant::now();
     while !ready() {
         if t0.elapsed() > START_TIMEOUT {
-            bail!("{what} did not come up within {} s", START_TIMEOUT.as_secs());
+            bail!(
+                "{what} did not come up within {} s",
+                START_TIMEOUT.as_secs()
+            );
         }
         std::thread::sleep(Duration::from_millis(100));
     }
@@ -381,7 +386,8 @@ fn start_processes(
             bail!("no scene {} (samples/scenes/*.toml)", scene.display());
         }
         let _ = std::fs::remove_file(&state);
-        let mut a: Vec<std::ffi::OsString> = vec!["sim".into(), "--scene".into(), scene.clone().into()];
+        let mut a: Vec<std::ffi::OsString> =
+            vec!["sim".into(), "--scene".into(), scene.clone().into()];
         for l in &survey.survey.lms {
             let flag = match l.model {
                 LmsModel::Lms111 => "--lms111",
@@ -405,7 +411,10 @@ fn start_processes(
                 .and_then(|v| v.get("pid").and_then(Value::as_u64))
                 == Some(u64::from(pid))
         })?;
-        log.push(format!("emulator started: pid {pid}, scene {}", scene.display()));
+        log.push(format!(
+            "emulator started: pid {pid}, scene {}",
+            scene.display()
+        ));
         sim_pid = Some(pid);
     }
     let a: Vec<std::ffi::OsString> = vec![
@@ -424,7 +433,10 @@ fn start_processes(
     wait_until("the recorder", || {
         std::os::unix::net::UnixStream::connect(socket).is_ok()
     })?;
-    log.push(format!("recorder started: pid {rec}, run {}", run.display()));
+    log.push(format!(
+        "recorder started: pid {rec}, run {}",
+        run.display()
+    ));
     if let Some(sim) = sim_pid {
         // The emulator lives as long as the recorder: `roadscan stop` ends both.
         let watch = format!("while kill -0 {rec} 2>/dev/null; do sleep 1; done; kill {sim}");
@@ -441,7 +453,8 @@ fn start_processes(
                 Ok(())
             });
         }
-        cmd.spawn().context("cannot start the emulator's watchdog")?;
+        cmd.spawn()
+            .context("cannot start the emulator's watchdog")?;
     }
     Ok(log)
 }

@@ -9,8 +9,8 @@ use std::time::Instant;
 use anyhow::Context as _;
 use roadscan::sim::config::{ScannerConfig, ScannerModel, SimConfig};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
+use roadscan::sim::slice::FlatRoad;
 use tracing::info;
 
 /// Default LMS111 address when nothing is given: loopback, the SICK port 2111.
@@ -20,7 +20,6 @@ const DEFAULT_LMS400: &str = "127.0.0.1:2112";
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-
     /// Emulate an LMS111 listening on ADDR (repeatable; port 0 picks a free port).
     #[arg(long, value_name = "ADDR")]
     pub(super) lms111: Vec<SocketAddr>,

@@ -44,13 +44,21 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
         }
         let duration_s = world.duration_s();
         let summary = roadscan::run::emulated::write_world(world, out, scene_path)?;
-        println!("{}: {duration_s:.1} s emulated, {} messages", out.display(), summary.messages);
+        println!(
+            "{}: {duration_s:.1} s emulated, {} messages",
+            out.display(),
+            summary.messages
+        );
         return Ok(ExitCode::SUCCESS);
     }
     if let Some(truth_path) = &args.truth {
         let world = World::new(scene, &settings, seed)?;
         write_truth(&world, truth_path)?;
-        println!("truth of {:.1} s written to {}", world.duration_s(), truth_path.display());
+        println!(
+            "truth of {:.1} s written to {}",
+            world.duration_s(),
+            truth_path.display()
+        );
         return Ok(ExitCode::SUCCESS);
     }
     serve_live(args, scene, settings, seed)
@@ -67,12 +75,22 @@ pub fn default_state_path() -> PathBuf {
     match std::env::var_os("XDG_RUNTIME_DIR") {
         Some(dir) if !dir.is_empty() => PathBuf::from(dir).join("roadscan").join("sim.json"),
         // SAFETY: getuid has no preconditions and cannot fail.
-        _ => PathBuf::from(format!("/tmp/roadscan-sim-{}.json", unsafe { libc::getuid() })),
+        _ => PathBuf::from(format!("/tmp/roadscan-sim-{}.json", unsafe {
+            libc::getuid()
+        })),
     }
 }
 
-fn serve_live(args: &Args, scene: Scene, settings: SimSettings, seed: u64) -> anyhow::Result<ExitCode> {
-    let wall_ns = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_nanos() as u64).unwrap_or(0);
+fn serve_live(
+    args: &Args,
+    scene: Scene,
+    settings: SimSettings,
+    seed: u64,
+) -> anyhow::Result<ExitCode> {
+    let wall_ns = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0);
     let mut model = WorldModel::new(scene, &settings, seed)?;
     // Live: the simulated clock starts now, so NMEA and Xsens UTC read the real time.
     model.t0_ns = wall_ns;
@@ -81,7 +99,11 @@ fn serve_live(args: &Args, scene: Scene, settings: SimSettings, seed: u64) -> an
     model.settings.lms400.enabled = false;
     let model = Arc::new(model);
     let start = Instant::now();
-    let runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().context("cannot start the async runtime")?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
     runtime.block_on(async {
         let k = settings.noise_scale;
         let mut servers = Vec::new();
@@ -148,7 +170,12 @@ fn serve_live(args: &Args, scene: Scene, settings: SimSettings, seed: u64) -> an
 
 /// Sends each serial sensor's bytes when the real clock reaches their simulated time; loops
 /// the route with the clock running on.
-fn pace(model: &Arc<WorldModel>, start: Instant, mut ptys: Vec<(SimSensor, Pty)>, stop: &AtomicBool) {
+fn pace(
+    model: &Arc<WorldModel>,
+    start: Instant,
+    mut ptys: Vec<(SimSensor, Pty)>,
+    stop: &AtomicBool,
+) {
     let dur_ns = (model.duration_s() * 1e9) as u64;
     let base_ns = model.t0_ns;
     for lap in 0u64.. {

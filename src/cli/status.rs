@@ -60,7 +60,10 @@ pub fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
     };
     match args.watch {
         Some(rate_hz) => {
-            client.send(&Request::Subscribe { rate_hz, live: false })?;
+            client.send(&Request::Subscribe {
+                rate_hz,
+                live: false,
+            })?;
             loop {
                 print(&client.next_answer()?)?;
             }

@@ -64,11 +64,18 @@ fn settings_keys_prepare_validate_and_send_a_reconfigure() {
     update(&mut m, key('f'));
     let cmd = update(&mut m, enter());
     assert_eq!(cmd, None);
-    assert!(matches!(m.settings_answer, Some(Err(_))), "{:?}", m.settings_answer);
+    assert!(
+        matches!(m.settings_answer, Some(Err(_))),
+        "{:?}",
+        m.settings_answer
+    );
     // The device's answer is shown.
     update(
         &mut m,
-        Msg::Answer { what: Answered::Settings, result: Ok("lms111: 25 Hz, 0.25°".into()) },
+        Msg::Answer {
+            what: Answered::Settings,
+            result: Ok("lms111: 25 Hz, 0.25°".into()),
+        },
     );
     assert!(full(&m).contains("lms111: 25 Hz, 0.25°"));
 }
@@ -77,32 +84,71 @@ fn settings_keys_prepare_validate_and_send_a_reconfigure() {
 fn structure_keys_open_and_close_and_notes_are_typed() {
     let mut m = model();
     let label = |c: Option<Cmd>| match c {
-        Some(Cmd::Send { request: Request::Event { label, text, .. }, .. }) => (label, text),
+        Some(Cmd::Send {
+            request: Request::Event { label, text, .. },
+            ..
+        }) => (label, text),
         other => panic!("{other:?}"),
     };
-    assert_eq!(label(update(&mut m, key('b'))).0.as_deref(), Some("bridge_start"));
-    assert_eq!(label(update(&mut m, key('t'))).0.as_deref(), Some("tunnel_start"));
-    assert_eq!(label(update(&mut m, key('b'))).0.as_deref(), Some("bridge_end"));
-    assert_eq!(label(update(&mut m, key('g'))).0.as_deref(), Some("barrier_start"));
-    assert_eq!(label(update(&mut m, key('l'))).0.as_deref(), Some("lane_change"));
+    assert_eq!(
+        label(update(&mut m, key('b'))).0.as_deref(),
+        Some("bridge_start")
+    );
+    assert_eq!(
+        label(update(&mut m, key('t'))).0.as_deref(),
+        Some("tunnel_start")
+    );
+    assert_eq!(
+        label(update(&mut m, key('b'))).0.as_deref(),
+        Some("bridge_end")
+    );
+    assert_eq!(
+        label(update(&mut m, key('g'))).0.as_deref(),
+        Some("barrier_start")
+    );
+    assert_eq!(
+        label(update(&mut m, key('l'))).0.as_deref(),
+        Some("lane_change")
+    );
     assert_eq!(update(&mut m, key('n')), None);
     for c in "km 12 pothole".chars() {
         assert_eq!(update(&mut m, key(c)), None, "typing {c} sends nothing");
     }
     let (l, t) = label(update(&mut m, enter()));
-    assert_eq!((l.as_deref(), t.as_deref()), (Some("note"), Some("km 12 pothole")));
+    assert_eq!(
+        (l.as_deref(), t.as_deref()),
+        (Some("note"), Some("km 12 pothole"))
+    );
     assert_eq!(update(&mut m, key('q')), Some(Cmd::Quit));
 }
 
 #[test]
 fn low_bandwidth_lowers_the_subscription_rate() {
     let mut m = model();
-    assert_eq!(update(&mut m, key('L')), Some(Cmd::Resubscribe { rate_hz: 1.0 }));
+    assert_eq!(
+        update(&mut m, key('L')),
+        Some(Cmd::Resubscribe { rate_hz: 1.0 })
+    );
     assert!(m.low_bandwidth);
-    assert_eq!(update(&mut m, key('L')), Some(Cmd::Resubscribe { rate_hz: 5.0 }));
+    assert_eq!(
+        update(&mut m, key('L')),
+        Some(Cmd::Resubscribe { rate_hz: 5.0 })
+    );
     // Slow output offers it once.
-    update(&mut m, Msg::Tick { draw_ms: 400.0, now_s: 1.0 });
-    update(&mut m, Msg::Tick { draw_ms: 400.0, now_s: 2.0 });
+    update(
+        &mut m,
+        Msg::Tick {
+            draw_ms: 400.0,
+            now_s: 1.0,
+        },
+    );
+    update(
+        &mut m,
+        Msg::Tick {
+            draw_ms: 400.0,
+            now_s: 2.0,
+        },
+    );
     assert_eq!(m.log.iter().filter(|l| l.contains("press L")).count(), 1);
 }
 
@@ -138,36 +184,46 @@ fn banner_frames_over(fade: f64) -> (usize, String) {
     let mut last_banner = String::new();
     let mut count = 0u64;
     let mut n = 0;
-    crate::record::live_tests::drive(&crate::record::live_tests::scene(fade), 6.0, |live, hit, _| {
-        n += 1;
-        if let Some(hit) = hit {
-            count += 1;
-            live.alarmed(crate::record::live::LiveAlarm {
-                count,
-                hit,
-                latency_ms: 0.0,
-                chainage_m: Some(40.0),
-                lat_deg: Some(-33.8696),
-                lon_deg: Some(151.21),
-                utc_ns: 0,
-            });
-        }
-        if n % 10 != 0 && hit.is_none() {
-            return;
-        }
-        let mut v = two_scanners();
-        v["live"] = serde_json::to_value(live.view()).unwrap();
-        let cmd = update(&mut m, status(v, n as f64 / 50.0));
-        if hit.is_some() {
-            assert_eq!(cmd, Some(Cmd::Bell), "a new alarm rings the bell");
-        }
-        update(&mut m, Msg::Tick { draw_ms: 1.0, now_s: n as f64 / 50.0 });
-        let s = full(&m);
-        if let Some(line) = s.lines().find(|l| l.contains("MARKER FADE")) {
-            banners += 1;
-            last_banner = line.to_owned();
-        }
-    });
+    crate::record::live_tests::drive(
+        &crate::record::live_tests::scene(fade),
+        6.0,
+        |live, hit, _| {
+            n += 1;
+            if let Some(hit) = hit {
+                count += 1;
+                live.alarmed(crate::record::live::LiveAlarm {
+                    count,
+                    hit,
+                    latency_ms: 0.0,
+                    chainage_m: Some(40.0),
+                    lat_deg: Some(-33.8696),
+                    lon_deg: Some(151.21),
+                    utc_ns: 0,
+                });
+            }
+            if n % 10 != 0 && hit.is_none() {
+                return;
+            }
+            let mut v = two_scanners();
+            v["live"] = serde_json::to_value(live.view()).unwrap();
+            let cmd = update(&mut m, status(v, n as f64 / 50.0));
+            if hit.is_some() {
+                assert_eq!(cmd, Some(Cmd::Bell), "a new alarm rings the bell");
+            }
+            update(
+                &mut m,
+                Msg::Tick {
+                    draw_ms: 1.0,
+                    now_s: n as f64 / 50.0,
+                },
+            );
+            let s = full(&m);
+            if let Some(line) = s.lines().find(|l| l.contains("MARKER FADE")) {
+                banners += 1;
+                last_banner = line.to_owned();
+            }
+        },
+    );
     (banners, last_banner)
 }
 
@@ -175,7 +231,10 @@ fn banner_frames_over(fade: f64) -> (usize, String) {
 fn banner_over_a_worn_marking_and_not_over_a_fresh_one() {
     let (worn, line) = banner_frames_over(0.85);
     assert!(worn > 0, "no banner over the worn marking");
-    assert!(line.contains("ch 40 m") && line.contains("-33.869600"), "{line}");
+    assert!(
+        line.contains("ch 40 m") && line.contains("-33.869600"),
+        "{line}"
+    );
     let (fresh, line) = banner_frames_over(0.0);
     assert_eq!(fresh, 0, "banner over fresh paint: {line}");
 }
@@ -185,7 +244,15 @@ fn every_panel_fits_80_by_24_with_16_colours() {
     let mut m = Model::new(Theme::new(Palette::Ansi16), false);
     update(&mut m, status(two_scanners(), 0.0));
     let s = full(&m);
-    for title in ["Sensors", "Navigation", "Cross-section", "LMS settings", "Scan spacing", "Recording", "Events"] {
+    for title in [
+        "Sensors",
+        "Navigation",
+        "Cross-section",
+        "LMS settings",
+        "Scan spacing",
+        "Recording",
+        "Events",
+    ] {
         assert!(s.contains(title), "no {title} at 80×24:\n{s}");
     }
     assert!(s.contains("LMS400") && s.contains("500/500"), "{s}");

@@ -47,12 +47,16 @@ impl Theme {
         match palette {
             Palette::Indexed256 => Self {
                 palette,
-                title: Style::new().fg(Color::Indexed(39)).add_modifier(Modifier::BOLD),
+                title: Style::new()
+                    .fg(Color::Indexed(39))
+                    .add_modifier(Modifier::BOLD),
                 label: Style::new().fg(Color::Indexed(245)),
                 value: Style::new().fg(Color::Indexed(255)),
                 ok: Style::new().fg(Color::Indexed(70)),
                 warn: Style::new().fg(Color::Indexed(214)),
-                bad: Style::new().fg(Color::Indexed(196)).add_modifier(Modifier::BOLD),
+                bad: Style::new()
+                    .fg(Color::Indexed(196))
+                    .add_modifier(Modifier::BOLD),
                 dim: Style::new().fg(Color::Indexed(240)),
                 banner: Style::new()
                     .fg(Color::Indexed(231))
@@ -91,10 +95,16 @@ mod tests {
 
     #[test]
     fn palette_follows_the_terminal() {
-        assert_eq!(Palette::detect(Some("xterm-256color"), None), Palette::Indexed256);
+        assert_eq!(
+            Palette::detect(Some("xterm-256color"), None),
+            Palette::Indexed256
+        );
         assert_eq!(Palette::detect(Some("xterm"), None), Palette::Ansi16);
         assert_eq!(Palette::detect(Some("linux"), Some("")), Palette::Ansi16);
-        assert_eq!(Palette::detect(Some("xterm"), Some("truecolor")), Palette::Indexed256);
+        assert_eq!(
+            Palette::detect(Some("xterm"), Some("truecolor")),
+            Palette::Indexed256
+        );
     }
 
     #[test]

@@ -105,7 +105,10 @@ mod tests {
         assert_eq!(parse_request(r#"{"cmd":"status"}"#), Ok(Request::Status));
         assert_eq!(
             parse_request(r#"{"cmd":"subscribe","rate_hz":2}"#),
-            Ok(Request::Subscribe { rate_hz: 2.0, live: false })
+            Ok(Request::Subscribe {
+                rate_hz: 2.0,
+                live: false
+            })
         );
         assert_eq!(
             parse_request(r#"{"cmd":"event","label":"bridge_start","text":"A1 bridge"}"#),

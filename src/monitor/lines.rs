@@ -143,7 +143,13 @@ mod tests {
             })
             .collect();
         let mut out = Vec::new();
-        find_stripes(&pts, &road, &LineConfig::default(), &mut Vec::new(), &mut out);
+        find_stripes(
+            &pts,
+            &road,
+            &LineConfig::default(),
+            &mut Vec::new(),
+            &mut out,
+        );
         out
     }
 
@@ -176,7 +182,13 @@ mod tests {
         }
         let road: Vec<u32> = (0..pts.len() as u32).collect();
         let mut out = vec![];
-        find_stripes(&pts, &road, &LineConfig::default(), &mut Vec::new(), &mut out);
+        find_stripes(
+            &pts,
+            &road,
+            &LineConfig::default(),
+            &mut Vec::new(),
+            &mut out,
+        );
         assert!(out.is_empty());
     }
 }

@@ -156,7 +156,10 @@ mod tests {
             assert_eq!(a.observe(&[stripe(1.0, Some(0.1))]), None);
         }
         assert_eq!(a.observe(&worn), None);
-        assert!(a.observe(&worn).is_some(), "a new faded marking rings again");
+        assert!(
+            a.observe(&worn).is_some(),
+            "a new faded marking rings again"
+        );
     }
 
     #[test]

@@ -94,7 +94,11 @@ pub struct Live {
 /// (roll 0) the device's 0° beam points to the vehicle's right and its angles run clockwise
 /// in the vehicle frame (y left, z up), as the emulator mounts it; roll 180° turns it over.
 pub fn mounting_from_calibration(survey: &SurveyFile, name: &str) -> Mounting {
-    let table = survey.survey.calibration.get(name).and_then(|v| v.as_table());
+    let table = survey
+        .survey
+        .calibration
+        .get(name)
+        .and_then(|v| v.as_table());
     let get = |k: &str, default: f64| {
         table
             .and_then(|t| t.get(k))

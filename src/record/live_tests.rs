@@ -17,13 +17,23 @@ fn root() -> &'static Path {
 /// The sample survey with the LMS111 turned over (roll 180°) to look at the road.
 pub(crate) fn down_survey() -> SurveyFile {
     let mut survey = SurveyFile::load(&root().join("samples/survey.toml")).unwrap();
-    let cal = survey.survey.calibration.get_mut("lms111").unwrap().as_table_mut().unwrap();
+    let cal = survey
+        .survey
+        .calibration
+        .get_mut("lms111")
+        .unwrap()
+        .as_table_mut()
+        .unwrap();
     cal.insert("roll_deg".into(), toml::Value::Float(180.0));
     survey
 }
 
 /// Drives `scene_text` with the survey's monitor for `seconds`; calls `each` per LMS111 scan.
-pub(crate) fn drive(scene_text: &str, seconds: f64, mut each: impl FnMut(&mut Live, Option<super::fade_alarm::FadeAlarmHit>, u64)) {
+pub(crate) fn drive(
+    scene_text: &str,
+    seconds: f64,
+    mut each: impl FnMut(&mut Live, Option<super::fade_alarm::FadeAlarmHit>, u64),
+) {
     let scene = Scene::parse(scene_text, Path::new("test.toml")).unwrap();
     let survey = down_survey();
     let mut live = Live::new(&survey);
@@ -108,7 +118,10 @@ fn alarm_fires_over_a_worn_marking_and_not_over_a_fresh_one() {
     for (t, h) in &worn {
         // The "8" spans 40…42.5 m of the route, passed at 10 m/s: 4.0…4.25 s, give or
         // take the route's start and the scanner's lever arm.
-        assert!((3.5..5.0).contains(t), "alarm at {t:.2} s, away from the marking: {h:?}");
+        assert!(
+            (3.5..5.0).contains(t),
+            "alarm at {t:.2} s, away from the marking: {h:?}"
+        );
         assert!(h.fade > 0.5, "{h:?}");
         assert!(h.remission < 0.5, "worn paint is dark: {h:?}");
     }

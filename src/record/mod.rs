@@ -5,9 +5,9 @@
 
 pub mod fade_alarm;
 pub mod live;
-pub mod lms_task;
 #[cfg(test)]
 pub(crate) mod live_tests;
+pub mod lms_task;
 pub mod run_state;
 pub mod serial_task;
 pub mod sim_state;

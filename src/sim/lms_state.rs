@@ -227,7 +227,12 @@ impl Device {
                 count,
                 &mut self.state.noise,
             );
-            return BeamValues { start_angle_1e4deg: start, step_tenmdeg: step, distance_mm, remission };
+            return BeamValues {
+                start_angle_1e4deg: start,
+                step_tenmdeg: step,
+                distance_mm,
+                remission,
+            };
         }
         let samples = raycast::scan(
             &self.scene,

@@ -40,7 +40,15 @@ impl Pty {
         let (mut master, mut slave) = (-1, -1);
         // SAFETY: openpty writes two fds into the given pointers; name, termios and winsize
         // may be null (openpty(3)).
-        let rc = unsafe { libc::openpty(&mut master, &mut slave, std::ptr::null_mut(), std::ptr::null(), std::ptr::null()) };
+        let rc = unsafe {
+            libc::openpty(
+                &mut master,
+                &mut slave,
+                std::ptr::null_mut(),
+                std::ptr::null(),
+                std::ptr::null(),
+            )
+        };
         if rc != 0 {
             return Err(PtyError::Open(std::io::Error::last_os_error()));
         }
@@ -49,7 +57,12 @@ impl Pty {
         let path = slave_path(&slave)?;
         make_raw(&slave)?;
         set_nonblocking(&master)?;
-        Ok(Pty { master, _slave: slave, path, dropped_bytes: 0 })
+        Ok(Pty {
+            master,
+            _slave: slave,
+            path,
+            dropped_bytes: 0,
+        })
     }
 
     /// The path a reader opens.
@@ -122,7 +135,10 @@ mod tests {
     #[test]
     fn bytes_written_come_out_of_the_slave_path_unchanged() {
         let mut pty = Pty::open().unwrap();
-        let mut reader = std::fs::OpenOptions::new().read(true).open(pty.path()).unwrap();
+        let mut reader = std::fs::OpenOptions::new()
+            .read(true)
+            .open(pty.path())
+            .unwrap();
         // CR LF and a 0xFA Xbus preamble must pass raw.
         let msg = b"$GPZDA,010203.00,02,03,2026,00,00*6B\r\n\xFA\xFF\x36\x00";
         pty.send(msg);

@@ -12,11 +12,21 @@ use super::config::{FRAME_HEIGHT_M, LMS400_LATERAL_OFFSET_M, LMS400_VERTICAL_OFF
 #[derive(Debug, Error)]
 pub enum SettingsError {
     #[error("cannot read sim settings {path}: {source}")]
-    Read { path: PathBuf, source: std::io::Error },
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("sim settings {path}: {source}")]
-    Parse { path: PathBuf, source: Box<toml::de::Error> },
+    Parse {
+        path: PathBuf,
+        source: Box<toml::de::Error>,
+    },
     #[error("sim settings: {field}: expected {expected}, got {got}")]
-    Invalid { field: &'static str, expected: &'static str, got: f64 },
+    Invalid {
+        field: &'static str,
+        expected: &'static str,
+        got: f64,
+    },
 }
 
 /// Which way the LMS400 looks.
@@ -76,7 +86,17 @@ pub struct GpsSettings {
 impl Default for GpsSettings {
     fn default() -> Self {
         // A single-frequency receiver with SBAS: ≈ 1 m horizontal, 2 m vertical (1σ).
-        Self { enabled: true, rate_hz: 5.0, sigma_horizontal_m: 0.8, sigma_vertical_m: 1.5, sigma_speed_mps: 0.05, correlation_s: 30.0, geoid_separation_m: 22.0, satellites: 10, hdop: 0.9 }
+        Self {
+            enabled: true,
+            rate_hz: 5.0,
+            sigma_horizontal_m: 0.8,
+            sigma_vertical_m: 1.5,
+            sigma_speed_mps: 0.05,
+            correlation_s: 30.0,
+            geoid_separation_m: 22.0,
+            satellites: 10,
+            hdop: 0.9,
+        }
     }
 }
 
@@ -98,7 +118,15 @@ impl Default for ImuSettings {
     fn default() -> Self {
         // Of the order of an industrial MEMS AHRS (Xsens MTi class): gyro noise density
         // ≈ 0.01 °/s/√Hz → 0.1 °/s at 100 Hz; accelerometer 60 µg/√Hz → 0.006 m/s².
-        Self { enabled: true, rate_hz: 100.0, gyro_bias_deg_s: 0.02, gyro_noise_deg_s: 0.1, accel_bias_mps2: 0.02, accel_noise_mps2: 0.006, euler_noise_deg: 0.05 }
+        Self {
+            enabled: true,
+            rate_hz: 100.0,
+            gyro_bias_deg_s: 0.02,
+            gyro_noise_deg_s: 0.1,
+            accel_bias_mps2: 0.02,
+            accel_noise_mps2: 0.006,
+            euler_noise_deg: 0.05,
+        }
     }
 }
 
@@ -118,7 +146,13 @@ pub struct OdometerSettings {
 
 impl Default for OdometerSettings {
     fn default() -> Self {
-        Self { enabled: true, ticks_per_m: 50.0, scale_error: 0.003, line_rate_hz: 50.0, ubx_rate_hz: 10.0 }
+        Self {
+            enabled: true,
+            ticks_per_m: 50.0,
+            scale_error: 0.003,
+            line_rate_hz: 50.0,
+            ubx_rate_hz: 10.0,
+        }
     }
 }
 
@@ -177,13 +211,23 @@ pub const LMS400: ScannerSettings = ScannerSettings {
 
 impl Default for SimSettings {
     fn default() -> Self {
-        Self { noise_scale: 1.0, lms111: LMS111, lms400: LMS400, gps: GpsSettings::default(), imu: ImuSettings::default(), odometer: OdometerSettings::default() }
+        Self {
+            noise_scale: 1.0,
+            lms111: LMS111,
+            lms400: LMS400,
+            gps: GpsSettings::default(),
+            imu: ImuSettings::default(),
+            odometer: OdometerSettings::default(),
+        }
     }
 }
 
 impl SimSettings {
     pub fn parse(text: &str, path: &Path) -> Result<Self, SettingsError> {
-        let parse = |source| SettingsError::Parse { path: path.to_path_buf(), source: Box::new(source) };
+        let parse = |source| SettingsError::Parse {
+            path: path.to_path_buf(),
+            source: Box::new(source),
+        };
         let user: toml::Table = toml::from_str(text).map_err(parse)?;
         // Missing keys keep their defaults: merge the file over the serialised defaults.
         let mut merged = toml::Table::try_from(SimSettings::default()).unwrap_or_default();
@@ -194,13 +238,22 @@ impl SimSettings {
     }
 
     pub fn load(path: &Path) -> Result<Self, SettingsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Read { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     /// Every rate positive and bounded, every error non-negative.
     pub fn validate(&self) -> Result<(), SettingsError> {
-        let bad = |field, expected, got| Err(SettingsError::Invalid { field, expected, got });
+        let bad = |field, expected, got| {
+            Err(SettingsError::Invalid {
+                field,
+                expected,
+                got,
+            })
+        };
         if !(0.0..=100.0).contains(&self.noise_scale) {
             return bad("noise_scale", "0…100", self.noise_scale);
         }
@@ -217,7 +270,11 @@ impl SimSettings {
             }
         }
         for (field, s) in [("lms111", &self.lms111), ("lms400", &self.lms400)] {
-            if !(s.step_deg > 0.0 && s.stop_deg > s.start_deg && s.min_range_m >= 0.0 && s.max_range_m > s.min_range_m) {
+            if !(s.step_deg > 0.0
+                && s.stop_deg > s.start_deg
+                && s.min_range_m >= 0.0
+                && s.max_range_m > s.min_range_m)
+            {
                 return bad(field, "step > 0, start < stop, min < max range", s.step_deg);
             }
         }
@@ -227,7 +284,6 @@ impl SimSettings {
         Ok(())
     }
 }
-
 
 /// Overlays `user` on `base`, table by table.
 fn merge(base: &mut toml::Table, user: toml::Table) {
@@ -247,7 +303,11 @@ mod tests {
 
     #[test]
     fn a_partial_file_keeps_the_other_defaults_and_names_bad_fields() {
-        let s = SimSettings::parse("noise_scale = 2\n[lms400]\nfacing = \"down\"", Path::new("s.toml")).unwrap();
+        let s = SimSettings::parse(
+            "noise_scale = 2\n[lms400]\nfacing = \"down\"",
+            Path::new("s.toml"),
+        )
+        .unwrap();
         assert_eq!(s.noise_scale, 2.0);
         assert_eq!(s.lms400.facing, Facing::Down);
         assert_eq!(s.lms400.rate_hz, 370.0);

@@ -148,7 +148,11 @@ pub struct Truth {
 impl Truth {
     pub fn compute(m: &WorldModel) -> Truth {
         let scene = &m.scene;
-        let structures = scene.structures.iter().map(|st| structure_truth(m, st)).collect();
+        let structures = scene
+            .structures
+            .iter()
+            .map(|st| structure_truth(m, st))
+            .collect();
         let len = scene.length_m();
         let sections = scene
             .cross_section
@@ -162,8 +166,24 @@ impl Truth {
                     to_m,
                     lane_count: cs.lanes,
                     lanes: l.lanes.iter().map(|&(a, b)| [a, b]).collect(),
-                    lines: l.lines.iter().map(|x| LineTruth { centre_m: x.centre_m, width_m: x.width_m, style: x.style, remission: cs.line_remission() }).collect(),
-                    curbs: l.curbs.iter().map(|c| CurbTruth { face_m: c.face_m, height_m: c.height_m }).collect(),
+                    lines: l
+                        .lines
+                        .iter()
+                        .map(|x| LineTruth {
+                            centre_m: x.centre_m,
+                            width_m: x.width_m,
+                            style: x.style,
+                            remission: cs.line_remission(),
+                        })
+                        .collect(),
+                    curbs: l
+                        .curbs
+                        .iter()
+                        .map(|c| CurbTruth {
+                            face_m: c.face_m,
+                            height_m: c.height_m,
+                        })
+                        .collect(),
                     right_border_m: l.right_border_m,
                 }
             })
@@ -173,11 +193,37 @@ impl Truth {
             .iter()
             .map(|mk| {
                 let (s0, s1, u0, u1) = mk.bounds();
-                MarkingTruth { name: mk.name.clone(), kind: mk.kind, text: mk.text.clone(), fade: mk.fade, remission: mk.effective_remission(), from_m: s0, to_m: s1, offset_from_m: u0, offset_to_m: u1 }
+                MarkingTruth {
+                    name: mk.name.clone(),
+                    kind: mk.kind,
+                    text: mk.text.clone(),
+                    fade: mk.fade,
+                    remission: mk.effective_remission(),
+                    from_m: s0,
+                    to_m: s1,
+                    offset_from_m: u0,
+                    offset_to_m: u1,
+                }
             })
             .collect();
-        let mut gps_outages: Vec<OutageTruth> = scene.gps_outages.iter().map(|o| OutageTruth { from_m: o.from_m, to_m: o.to_m }).collect();
-        gps_outages.extend(scene.structures.iter().filter(|s| s.kind == StructureKind::Tunnel).map(|s| OutageTruth { from_m: s.from_m, to_m: s.from_m + s.length_m }));
+        let mut gps_outages: Vec<OutageTruth> = scene
+            .gps_outages
+            .iter()
+            .map(|o| OutageTruth {
+                from_m: o.from_m,
+                to_m: o.to_m,
+            })
+            .collect();
+        gps_outages.extend(
+            scene
+                .structures
+                .iter()
+                .filter(|s| s.kind == StructureKind::Tunnel)
+                .map(|s| OutageTruth {
+                    from_m: s.from_m,
+                    to_m: s.from_m + s.length_m,
+                }),
+        );
         Truth {
             schema: SCHEMA,
             scene: scene.name.clone(),
@@ -200,7 +246,9 @@ impl Truth {
 pub fn structure_truth(m: &WorldModel, st: &Structure) -> StructureTruth {
     let scene = &m.scene;
     let layout = scene.section_at(st.from_m + st.length_m / 2.0).layout();
-    let mut ss: Vec<f64> = (0..=(st.length_m / CLEARANCE_STEP_S_M).floor() as usize).map(|k| k as f64 * CLEARANCE_STEP_S_M).collect();
+    let mut ss: Vec<f64> = (0..=(st.length_m / CLEARANCE_STEP_S_M).floor() as usize)
+        .map(|k| k as f64 * CLEARANCE_STEP_S_M)
+        .collect();
     ss.extend(st.candidate_chainages());
     ss.sort_by(f64::total_cmp);
     ss.dedup();
@@ -209,7 +257,9 @@ pub fn structure_truth(m: &WorldModel, st: &Structure) -> StructureTruth {
         .iter()
         .enumerate()
         .map(|(i, &(a, b))| {
-            let mut us: Vec<f64> = (0..=((b - a) / CLEARANCE_STEP_U_M).round() as usize).map(|k| (a + k as f64 * CLEARANCE_STEP_U_M).min(b)).collect();
+            let mut us: Vec<f64> = (0..=((b - a) / CLEARANCE_STEP_U_M).round() as usize)
+                .map(|k| (a + k as f64 * CLEARANCE_STEP_U_M).min(b))
+                .collect();
             us.extend(st.candidate_offsets(a, b));
             us.sort_by(f64::total_cmp);
             us.dedup();
@@ -225,10 +275,23 @@ pub fn structure_truth(m: &WorldModel, st: &Structure) -> StructureTruth {
                 }
             }
             let lane = i as u32 + 1;
-            LaneClearance { lane, min_clearance_m: best.0, chainage_m: best.1, offset_from_left_border_m: best.2, vehicle_lane: lane == scene.vehicle.lane }
+            LaneClearance {
+                lane,
+                min_clearance_m: best.0,
+                chainage_m: best.1,
+                offset_from_left_border_m: best.2,
+                vehicle_lane: lane == scene.vehicle.lane,
+            }
         })
         .collect();
-    StructureTruth { name: st.name.clone(), kind: st.kind, from_m: st.from_m, length_m: st.length_m, marked_clearance_m: st.marked_clearance_m, lanes }
+    StructureTruth {
+        name: st.name.clone(),
+        kind: st.kind,
+        from_m: st.from_m,
+        length_m: st.length_m,
+        marked_clearance_m: st.marked_clearance_m,
+        lanes,
+    }
 }
 
 fn iri_truth(m: &WorldModel) -> Option<IriTruth> {
@@ -238,11 +301,30 @@ fn iri_truth(m: &WorldModel) -> Option<IriTruth> {
     let path = |heights: &[f64], offset_m| -> Option<WheelPathIri> {
         let run = simulate(heights, p.interval_m, &IriConfig::default()).ok()?;
         let seg = |len| -> Option<Vec<IriSegment>> {
-            Some(run.segments(len, 0.0, end).ok()?.into_iter().map(|s| IriSegment { from_m: s.start_m, to_m: s.end_m, iri_m_per_km: s.iri_m_per_km }).collect())
+            Some(
+                run.segments(len, 0.0, end)
+                    .ok()?
+                    .into_iter()
+                    .map(|s| IriSegment {
+                        from_m: s.start_m,
+                        to_m: s.end_m,
+                        iri_m_per_km: s.iri_m_per_km,
+                    })
+                    .collect(),
+            )
         };
-        Some(WheelPathIri { offset_m, iri_m_per_km: run.iri_m_per_km(), per_10m: seg(10.0)?, per_100m: seg(100.0)? })
+        Some(WheelPathIri {
+            offset_m,
+            iri_m_per_km: run.iri_m_per_km(),
+            per_10m: seg(10.0)?,
+            per_100m: seg(100.0)?,
+        })
     };
-    Some(IriTruth { interval_m: p.interval_m, left: path(&p.left_mm, ul)?, right: path(&p.right_mm, ur)? })
+    Some(IriTruth {
+        interval_m: p.interval_m,
+        left: path(&p.left_mm, ul)?,
+        right: path(&p.right_mm, ur)?,
+    })
 }
 
 fn trajectory(m: &WorldModel) -> Vec<PoseTruth> {
@@ -270,4 +352,3 @@ fn trajectory(m: &WorldModel) -> Vec<PoseTruth> {
         })
         .collect()
 }
-

@@ -121,10 +121,24 @@ impl Trajectory {
                 *x = Some(y);
                 y
             };
-            let (r, p, h) = (lag(&mut roll, roll_target), lag(&mut pitch, pitch_target), lag(&mut heave, heave_target));
+            let (r, p, h) = (
+                lag(&mut roll, roll_target),
+                lag(&mut pitch, pitch_target),
+                lag(&mut heave, heave_target),
+            );
             let (sy, cy) = pose.yaw_rad.sin_cos();
             let position = [pose.east_m + u * sy, pose.north_m - u * cy, pose.up_m + h];
-            raw.push(VehicleState { t_s: t, s_m: s, u_m: u, position_enu_m: position, roll_rad: r, pitch_rad: p, yaw_rad: pose.yaw_rad, heave_m: h - heave_target, ..Default::default() });
+            raw.push(VehicleState {
+                t_s: t,
+                s_m: s,
+                u_m: u,
+                position_enu_m: position,
+                roll_rad: r,
+                pitch_rad: p,
+                yaw_rad: pose.yaw_rad,
+                heave_m: h - heave_target,
+                ..Default::default()
+            });
             // Midpoint step of ds/dt = v(s).
             let half = s + speed_at_mps(&v.speed_kmh, s) * STEP_S / 2.0;
             s += speed_at_mps(&v.speed_kmh, half) * STEP_S;
@@ -205,7 +219,11 @@ fn differentiate(states: &mut [VehicleState]) {
         let (sp, cp) = st.pitch_rad.sin_cos();
         st.velocity_enu_mps = vel[i];
         st.acceleration_enu_mps2 = acc;
-        st.rate_vehicle_rad_s = [droll - dyaw * sp, dpitch * cr + dyaw * sr * cp, -dpitch * sr + dyaw * cr * cp];
+        st.rate_vehicle_rad_s = [
+            droll - dyaw * sp,
+            dpitch * cr + dyaw * sr * cp,
+            -dpitch * sr + dyaw * cr * cp,
+        ];
         if i > 0 {
             let p = vel[i];
             distance += (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() * STEP_S;

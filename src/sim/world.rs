@@ -92,11 +92,25 @@ impl WorldModel {
     pub fn new(scene: Scene, settings: &SimSettings, seed: u64) -> Result<Self, SceneError> {
         let route = Route::new(&scene.route, scene.origin.heading_deg);
         let paths = WheelPaths::build(&scene, seed)?;
-        let ground = Ground { paths, lane: scene.vehicle.lane, track_m: scene.vehicle.track_m };
+        let ground = Ground {
+            paths,
+            lane: scene.vehicle.lane,
+            track_m: scene.vehicle.track_m,
+        };
         let trajectory = Trajectory::build(&scene, &route, &ground);
         let start = scene.start_unix_s()?;
-        let t0_ns = u64::try_from(start).map_err(|_| scene.invalid("start_utc".into(), "a time after 1970", &scene.start_utc))? * 1_000_000_000;
-        Ok(Self { scene, route, ground, trajectory, settings: *settings, seed, t0_ns })
+        let t0_ns = u64::try_from(start).map_err(|_| {
+            scene.invalid("start_utc".into(), "a time after 1970", &scene.start_utc)
+        })? * 1_000_000_000;
+        Ok(Self {
+            scene,
+            route,
+            ground,
+            trajectory,
+            settings: *settings,
+            seed,
+            t0_ns,
+        })
     }
 
     pub fn duration_s(&self) -> f64 {
@@ -104,7 +118,11 @@ impl WorldModel {
     }
 
     /// The vehicle at `t_s`, the slice under it, and a scanner's origin and rotation there.
-    pub fn scanner_view(&self, t_s: f64, scanner: &ScannerSettings) -> (VehicleState, Slice, Point, f64) {
+    pub fn scanner_view(
+        &self,
+        t_s: f64,
+        scanner: &ScannerSettings,
+    ) -> (VehicleState, Slice, Point, f64) {
         let state = self.trajectory.at(t_s);
         let slice = slice_at(&self.scene, &self.ground, state.s_m);
         let gz = self.ground.z_m(&self.scene, state.s_m, state.u_m);
@@ -143,14 +161,29 @@ impl World {
         let seed = model.seed;
         let k = cfg.noise_scale;
         let scanner = |device, s: ScannerSettings, stream| {
-            s.enabled.then(|| Periodic { model: ScannerModel::new(device, s, k, Rng::fork(seed, stream)), schedule: Schedule::new(s.rate_hz) })
+            s.enabled.then(|| Periodic {
+                model: ScannerModel::new(device, s, k, Rng::fork(seed, stream)),
+                schedule: Schedule::new(s.rate_hz),
+            })
         };
         World {
             lms111: scanner(Device::Lms111, cfg.lms111, STREAM_LMS111),
             lms400: scanner(Device::Lms400, cfg.lms400, STREAM_LMS400),
-            gps: cfg.gps.enabled.then(|| Periodic { model: GpsModel::new(cfg.gps, k, Rng::fork(seed, STREAM_GPS)), schedule: Schedule::new(cfg.gps.rate_hz) }),
-            imu: cfg.imu.enabled.then(|| Periodic { model: ImuModel::new(cfg.imu, k, Rng::fork(seed, STREAM_IMU)), schedule: Schedule::new(cfg.imu.rate_hz) }),
-            odo: cfg.odometer.enabled.then(|| (OdoModel::new(cfg.odometer, k), Schedule::new(cfg.odometer.line_rate_hz), Schedule::new(cfg.odometer.ubx_rate_hz))),
+            gps: cfg.gps.enabled.then(|| Periodic {
+                model: GpsModel::new(cfg.gps, k, Rng::fork(seed, STREAM_GPS)),
+                schedule: Schedule::new(cfg.gps.rate_hz),
+            }),
+            imu: cfg.imu.enabled.then(|| Periodic {
+                model: ImuModel::new(cfg.imu, k, Rng::fork(seed, STREAM_IMU)),
+                schedule: Schedule::new(cfg.imu.rate_hz),
+            }),
+            odo: cfg.odometer.enabled.then(|| {
+                (
+                    OdoModel::new(cfg.odometer, k),
+                    Schedule::new(cfg.odometer.line_rate_hz),
+                    Schedule::new(cfg.odometer.ubx_rate_hz),
+                )
+            }),
             model,
             pending: VecDeque::new(),
         }
@@ -203,12 +236,22 @@ impl World {
         let model = Arc::clone(&self.model);
         match id {
             0 | 1 => {
-                let (p, sensor) = if id == 0 { (self.lms111.as_mut()?, SimSensor::Lms111) } else { (self.lms400.as_mut()?, SimSensor::Lms400) };
+                let (p, sensor) = if id == 0 {
+                    (self.lms111.as_mut()?, SimSensor::Lms111)
+                } else {
+                    (self.lms400.as_mut()?, SimSensor::Lms400)
+                };
                 p.schedule.k += 1;
                 let (_, slice, origin, rotation) = model.scanner_view(t_s, &p.model.settings);
                 let (dist, rem) = p.model.measure(&slice, origin, rotation);
-                let bytes = p.model.frame(dist, &rem, (since_power_on_s * 1e6).round() as u64);
-                self.pending.push_back(SensorBytes { t_ns, sensor, bytes });
+                let bytes = p
+                    .model
+                    .frame(dist, &rem, (since_power_on_s * 1e6).round() as u64);
+                self.pending.push_back(SensorBytes {
+                    t_ns,
+                    sensor,
+                    bytes,
+                });
             }
             2 => {
                 let p = self.gps.as_mut()?;
@@ -216,7 +259,11 @@ impl World {
                 let state = model.trajectory.at(t_s);
                 let blocked = model.scene.gps_blocked(state.s_m);
                 for bytes in p.model.epoch(t_ns, &state, &model.scene.origin, blocked) {
-                    self.pending.push_back(SensorBytes { t_ns, sensor: SimSensor::Gps, bytes });
+                    self.pending.push_back(SensorBytes {
+                        t_ns,
+                        sensor: SimSensor::Gps,
+                        bytes,
+                    });
                 }
             }
             3 => {
@@ -224,7 +271,11 @@ impl World {
                 p.schedule.k += 1;
                 let state = model.trajectory.at(t_s);
                 let bytes = p.model.sample(t_ns, since_power_on_s, &state);
-                self.pending.push_back(SensorBytes { t_ns, sensor: SimSensor::Imu, bytes });
+                self.pending.push_back(SensorBytes {
+                    t_ns,
+                    sensor: SimSensor::Imu,
+                    bytes,
+                });
             }
             _ => {
                 let (odo, line, ubx) = self.odo.as_mut()?;
@@ -237,7 +288,11 @@ impl World {
                     ubx.k += 1;
                     odo.esf_meas(ms, &state)
                 };
-                self.pending.push_back(SensorBytes { t_ns, sensor: SimSensor::Odometer, bytes });
+                self.pending.push_back(SensorBytes {
+                    t_ns,
+                    sensor: SimSensor::Odometer,
+                    bytes,
+                });
             }
         }
         self.pending.pop_front()

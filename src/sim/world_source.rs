@@ -34,12 +34,27 @@ impl WorldSource {
     /// One scan of `count` beams from device angle `start_deg` by `step_deg` at `at`: mm
     /// distances (0 = no echo) and remissions. Range noise comes from the device's `noise`
     /// (its configured σ); the datasheet's beam, range and remission behaviour from the model.
-    pub fn measure(&self, at: Instant, start_deg: f64, step_deg: f64, count: usize, noise: &mut Noise) -> (Vec<u16>, Vec<f64>) {
-        let (_, slice, origin, rotation) = self.model.scanner_view(self.sim_time_s(at), &self.scanner);
+    pub fn measure(
+        &self,
+        at: Instant,
+        start_deg: f64,
+        step_deg: f64,
+        count: usize,
+        noise: &mut Noise,
+    ) -> (Vec<u16>, Vec<f64>) {
+        let (_, slice, origin, rotation) =
+            self.model.scanner_view(self.sim_time_s(at), &self.scanner);
         (0..count)
-            .map(|i| match cast_beam(&slice, origin, rotation + start_deg + i as f64 * step_deg, &self.scanner) {
-                Some((range, rho)) => (distance_mm(Some(range + noise.sample_m())), rho),
-                None => (0, 0.0),
+            .map(|i| {
+                match cast_beam(
+                    &slice,
+                    origin,
+                    rotation + start_deg + i as f64 * step_deg,
+                    &self.scanner,
+                ) {
+                    Some((range, rho)) => (distance_mm(Some(range + noise.sample_m())), rho),
+                    None => (0, 0.0),
+                }
             })
             .unzip()
     }

@@ -15,6 +15,9 @@ use crate::console::model::Model;
 
 pub struct CrossSection<'a>(pub &'a Model);
 
+/// One scanner on the canvas: colour, points and optical centre (screen x, z), m.
+type Drawn = (Color, Vec<(f64, f64)>, (f64, f64));
+
 /// Half the width shown, m (a two-lane road with kerbs).
 pub const HALF_WIDTH_M: f64 = 8.0;
 /// Height shown, m (tunnel ceilings up to ~6 m).
@@ -43,12 +46,16 @@ impl Widget for CrossSection<'_> {
                 .render(area, buf);
             return;
         }
-        let scans: Vec<(Color, Vec<(f64, f64)>, (f64, f64))> = live
+        let scans: Vec<Drawn> = live
             .map(|l| {
                 l.scans
                     .iter()
                     .map(|s| {
-                        let colour = if s.model == "LMS400" { t.lms400 } else { t.lms111 };
+                        let colour = if s.model == "LMS400" {
+                            t.lms400
+                        } else {
+                            t.lms111
+                        };
                         let pts = s
                             .points
                             .iter()
@@ -64,7 +71,12 @@ impl Widget for CrossSection<'_> {
             })
             .unwrap_or_default();
         let markings: Vec<(f64, f64)> = live
-            .map(|l| l.markings.iter().map(|k| (screen_x(k.lateral_m), 0.0)).collect())
+            .map(|l| {
+                l.markings
+                    .iter()
+                    .map(|k| (screen_x(k.lateral_m), 0.0))
+                    .collect()
+            })
             .unwrap_or_default();
         let road = t.road;
         let marking = t.marking;
@@ -74,7 +86,13 @@ impl Widget for CrossSection<'_> {
             .x_bounds([-HALF_WIDTH_M, HALF_WIDTH_M])
             .y_bounds([-0.5, TOP_M])
             .paint(move |ctx| {
-                ctx.draw(&CanvasLine::new(-HALF_WIDTH_M, 0.0, HALF_WIDTH_M, 0.0, road));
+                ctx.draw(&CanvasLine::new(
+                    -HALF_WIDTH_M,
+                    0.0,
+                    HALF_WIDTH_M,
+                    0.0,
+                    road,
+                ));
                 for (colour, pts, _) in &scans {
                     ctx.draw(&Points::new(pts, *colour));
                 }

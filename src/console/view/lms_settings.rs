@@ -25,7 +25,11 @@ impl Widget for LmsSettings<'_> {
                     Span::styled(if sel { "▶" } else { " " }, t.title),
                     Span::styled(format!("{:<7}", s.kind.to_uppercase()), t.label),
                     Span::styled(
-                        format!("{:>4} Hz {:>6}°", opt(lms.frequency_hz, 0), opt(lms.resolution_deg, 4)),
+                        format!(
+                            "{:>4} Hz {:>6}°",
+                            opt(lms.frequency_hz, 0),
+                            opt(lms.resolution_deg, 4)
+                        ),
                         t.value,
                     ),
                 ]));

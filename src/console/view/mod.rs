@@ -102,7 +102,12 @@ pub(crate) mod test_support {
     use crate::console::model::Model;
 
     /// Draws `widget` of `model` into a `w`×`h` terminal and returns the screen text.
-    pub fn screen(w: u16, h: u16, draw: impl Fn(&Model, &mut ratatui::Frame<'_>), model: &Model) -> String {
+    pub fn screen(
+        w: u16,
+        h: u16,
+        draw: impl Fn(&Model, &mut ratatui::Frame<'_>),
+        model: &Model,
+    ) -> String {
         let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
         t.draw(|f| draw(model, f)).unwrap();
         let buf = t.backend().buffer().clone();

@@ -50,8 +50,19 @@ impl Widget for Nav<'_> {
                 l(" hdop "),
                 v(opt(g.hdop, 1)),
             ]),
-            Line::from(vec![l("lat "), v(opt(g.lat_deg, 6)), l(" lon "), v(opt(g.lon_deg, 6))]),
-            Line::from(vec![l("utc "), v(g.utc_time.clone().unwrap_or("-".into())), l(" "), v(kmh(g.speed_mps)), l(" km/h")]),
+            Line::from(vec![
+                l("lat "),
+                v(opt(g.lat_deg, 6)),
+                l(" lon "),
+                v(opt(g.lon_deg, 6)),
+            ]),
+            Line::from(vec![
+                l("utc "),
+                v(g.utc_time.clone().unwrap_or("-".into())),
+                l(" "),
+                v(kmh(g.speed_mps)),
+                l(" km/h"),
+            ]),
             Line::from(vec![
                 l("imu r "),
                 v(opt(st.imu.roll_deg, 1)),

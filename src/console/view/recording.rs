@@ -44,7 +44,10 @@ impl Widget for Recording<'_> {
         let v = |s: String| Span::styled(s, t.value);
         let lines = vec![
             Line::from(vec![
-                Span::styled(if st.recording { "● " } else { "○ " }, if st.recording { t.bad } else { t.dim }),
+                Span::styled(
+                    if st.recording { "● " } else { "○ " },
+                    if st.recording { t.bad } else { t.dim },
+                ),
                 v(file),
             ]),
             Line::from(vec![
@@ -54,7 +57,8 @@ impl Widget for Recording<'_> {
                 l(" free "),
                 v(st.free_disk_bytes.map_or("-".into(), |b| size(b as f64))),
                 l(" left "),
-                v(m.time_left_s().map_or("-".into(), |s| format!("{:.0} h", s / 3600.0))),
+                v(m.time_left_s()
+                    .map_or("-".into(), |s| format!("{:.0} h", s / 3600.0))),
             ]),
         ];
         Paragraph::new(lines).block(block).render(area, buf);

@@ -37,22 +37,18 @@ impl Widget for Sensors<'_> {
             };
             let clock = st.timesync.iter().find(|c| c.clock == s.name);
             let sync = match clock {
-                Some(c) if c.healthy => Span::styled(
-                    format!("±{}ms", opt(c.jitter_ms, 1)),
-                    t.ok,
-                ),
+                Some(c) if c.healthy => Span::styled(format!("±{}ms", opt(c.jitter_ms, 1)), t.ok),
                 Some(_) => Span::styled("unsync", t.warn),
                 None => Span::styled("-", t.dim),
             };
-            let rate = format!(
-                "{}/{}",
-                opt(s.rate_hz, 0),
-                opt(s.configured_rate_hz, 0)
-            );
+            let rate = format!("{}/{}", opt(s.rate_hz, 0), opt(s.configured_rate_hz, 0));
             Row::new(vec![
                 Cell::from(s.name.to_uppercase()),
                 Cell::from(Span::styled(s.state.clone(), state_style)),
-                Cell::from(Span::styled(rate, if rate_ok(s) { t.value } else { t.warn })),
+                Cell::from(Span::styled(
+                    rate,
+                    if rate_ok(s) { t.value } else { t.warn },
+                )),
                 Cell::from(Span::styled(
                     s.lost.to_string(),
                     if s.lost > 0 { t.warn } else { t.value },

@@ -49,7 +49,15 @@ pub struct Lines {
 
 impl Default for Lines {
     fn default() -> Self {
-        Self { edge: LineStyle::Solid, separator: LineStyle::Dashed, width_m: 0.10, remission: PAINT_REMISSION, dash_m: 3.0, gap_m: 9.0, fade: 0.0 }
+        Self {
+            edge: LineStyle::Solid,
+            separator: LineStyle::Dashed,
+            width_m: 0.10,
+            remission: PAINT_REMISSION,
+            dash_m: 3.0,
+            gap_m: 9.0,
+            fade: 0.0,
+        }
     }
 }
 
@@ -178,23 +186,43 @@ impl CrossSectionSpec {
             }
         }
         if self.lines.dash_m <= 0.0 || self.lines.gap_m <= 0.0 {
-            return Err(scene.invalid(f("lines.dash_m"), "positive dash and gap", self.lines.dash_m));
+            return Err(scene.invalid(
+                f("lines.dash_m"),
+                "positive dash and gap",
+                self.lines.dash_m,
+            ));
         }
         if let Some(m) = self.median {
             if m.after_lane == 0 || m.after_lane >= self.lanes {
-                return Err(scene.invalid(f("median.after_lane"), "a lane with another lane to its right", m.after_lane));
+                return Err(scene.invalid(
+                    f("median.after_lane"),
+                    "a lane with another lane to its right",
+                    m.after_lane,
+                ));
             }
             if !(m.width_m > 0.0 && m.width_m < 20.0 && m.height_m >= 0.0 && m.height_m < 2.0) {
-                return Err(scene.invalid(f("median"), "width 0…20 m, height 0…2 m", format!("{} m × {} m", m.width_m, m.height_m)));
+                return Err(scene.invalid(
+                    f("median"),
+                    "width 0…20 m, height 0…2 m",
+                    format!("{} m × {} m", m.width_m, m.height_m),
+                ));
             }
         }
         for (j, c) in self.curbs.iter().enumerate() {
             if !(c.height_m > 0.0 && c.height_m < 1.0 && c.width_m > 0.0) {
-                return Err(scene.invalid(format!("cross_section[{i}].curbs[{j}]"), "height 0…1 m, width > 0", format!("{} m, {} m", c.height_m, c.width_m)));
+                return Err(scene.invalid(
+                    format!("cross_section[{i}].curbs[{j}]"),
+                    "height 0…1 m, width > 0",
+                    format!("{} m, {} m", c.height_m, c.width_m),
+                ));
             }
         }
         if i > 0 && !(self.from_m > scene.cross_section[i - 1].from_m) {
-            return Err(scene.invalid(f("from_m"), "greater than the previous section's", self.from_m));
+            return Err(scene.invalid(
+                f("from_m"),
+                "greater than the previous section's",
+                self.from_m,
+            ));
         }
         if i == 0 && self.from_m != 0.0 {
             return Err(scene.invalid(f("from_m"), "0 for the first section", self.from_m));
@@ -208,7 +236,11 @@ impl CrossSectionSpec {
         let mut lines = Vec::new();
         let mut curbs = Vec::new();
         let mut u = self.left_shoulder_m;
-        let line = |centre_m, style| LinePos { centre_m, width_m: self.lines.width_m, style };
+        let line = |centre_m, style| LinePos {
+            centre_m,
+            width_m: self.lines.width_m,
+            style,
+        };
         lines.push(line(u, self.lines.edge));
         for lane in 1..=self.lanes {
             lanes.push((u, u + self.lane_width_m));
@@ -216,8 +248,18 @@ impl CrossSectionSpec {
             match self.median {
                 Some(m) if m.after_lane == lane => {
                     lines.push(line(u, self.lines.edge));
-                    curbs.push(CurbPos { face_m: u + 0.3, top_from_m: u + 0.3, top_to_m: u + 0.3 + m.width_m, height_m: m.height_m });
-                    curbs.push(CurbPos { face_m: u + 0.3 + m.width_m, top_from_m: u + 0.3, top_to_m: u + 0.3 + m.width_m, height_m: m.height_m });
+                    curbs.push(CurbPos {
+                        face_m: u + 0.3,
+                        top_from_m: u + 0.3,
+                        top_to_m: u + 0.3 + m.width_m,
+                        height_m: m.height_m,
+                    });
+                    curbs.push(CurbPos {
+                        face_m: u + 0.3 + m.width_m,
+                        top_from_m: u + 0.3,
+                        top_to_m: u + 0.3 + m.width_m,
+                        height_m: m.height_m,
+                    });
                     // 0.3 m of road each side of the median (the lines sit on the lane edges).
                     u += m.width_m + 0.6;
                     lines.push(line(u, self.lines.edge));
@@ -231,11 +273,21 @@ impl CrossSectionSpec {
         for c in &self.curbs {
             match c.side {
                 Side::Left => {
-                    curbs.push(CurbPos { face_m: 0.0, top_from_m: -c.width_m, top_to_m: 0.0, height_m: c.height_m });
+                    curbs.push(CurbPos {
+                        face_m: 0.0,
+                        top_from_m: -c.width_m,
+                        top_to_m: 0.0,
+                        height_m: c.height_m,
+                    });
                     lo = lo.min(-c.width_m);
                 }
                 Side::Right => {
-                    curbs.push(CurbPos { face_m: right_border_m, top_from_m: right_border_m, top_to_m: right_border_m + c.width_m, height_m: c.height_m });
+                    curbs.push(CurbPos {
+                        face_m: right_border_m,
+                        top_from_m: right_border_m,
+                        top_to_m: right_border_m + c.width_m,
+                        height_m: c.height_m,
+                    });
                     hi = hi.max(right_border_m + c.width_m);
                 }
             }
@@ -253,7 +305,14 @@ impl CrossSectionSpec {
         }
         lines.retain(|l| l.style != LineStyle::None);
         curbs.sort_by(|a, b| a.face_m.total_cmp(&b.face_m));
-        Layout { lanes, lines, curbs, right_border_m, extent_m: (lo, hi), walls }
+        Layout {
+            lanes,
+            lines,
+            curbs,
+            right_border_m,
+            extent_m: (lo, hi),
+            walls,
+        }
     }
 
     /// Whether a line of `style` is painted at chainage `s_m` (dashes start at the section).
@@ -261,13 +320,17 @@ impl CrossSectionSpec {
         match style {
             LineStyle::Solid => true,
             LineStyle::None => false,
-            LineStyle::Dashed => (s_m - self.from_m).rem_euclid(self.lines.dash_m + self.lines.gap_m) < self.lines.dash_m,
+            LineStyle::Dashed => {
+                (s_m - self.from_m).rem_euclid(self.lines.dash_m + self.lines.gap_m)
+                    < self.lines.dash_m
+            }
         }
     }
 
     /// Remission of the painted lines after fading.
     pub fn line_remission(&self) -> f64 {
-        self.asphalt_remission + (self.lines.remission - self.asphalt_remission) * (1.0 - self.lines.fade)
+        self.asphalt_remission
+            + (self.lines.remission - self.asphalt_remission) * (1.0 - self.lines.fade)
     }
 }
 
@@ -294,7 +357,9 @@ mod tests {
 
     #[test]
     fn a_median_splits_the_carriageway_with_two_faces() {
-        let cs = spec("from_m = 0\nlanes = 4\nmedian = { after_lane = 2, width_m = 1.04, height_m = 0.26 }");
+        let cs = spec(
+            "from_m = 0\nlanes = 4\nmedian = { after_lane = 2, width_m = 1.04, height_m = 0.26 }",
+        );
         let l = cs.layout();
         let faces: Vec<f64> = l.curbs.iter().map(|c| c.face_m).collect();
         assert_eq!(faces.len(), 2);

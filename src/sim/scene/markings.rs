@@ -125,13 +125,23 @@ impl Marking {
             }
         }
         if let Some(bad) = self.text.chars().find(|&c| segments(c).is_none()) {
-            return Err(scene.invalid(f("text"), "digits, space or A b C d E F H L n O P r S t U y", bad));
+            return Err(scene.invalid(
+                f("text"),
+                "digits, space or A b C d E F H L n O P r S t U y",
+                bad,
+            ));
         }
-        if matches!(self.kind, MarkingKind::Digits | MarkingKind::Word) && self.text.trim().is_empty() {
+        if matches!(self.kind, MarkingKind::Digits | MarkingKind::Word)
+            && self.text.trim().is_empty()
+        {
             return Err(scene.invalid(f("text"), "a legend", "nothing"));
         }
         if self.kind == MarkingKind::Polygon && self.polygons.iter().all(|p| p.len() < 3) {
-            return Err(scene.invalid(f("polygons"), "polygons of 3 or more [s_m, u_m] vertices", self.polygons.len()));
+            return Err(scene.invalid(
+                f("polygons"),
+                "polygons of 3 or more [s_m, u_m] vertices",
+                self.polygons.len(),
+            ));
         }
         if !(self.height_m > 0.0 && self.char_width_m > 0.0 && self.diameter_m > 0.0) {
             return Err(scene.invalid(f("height_m"), "positive sizes", self.height_m));
@@ -170,12 +180,12 @@ impl Marking {
                     let u = u0 + k as f64 * w * (1.0 + SPACING_OF_WIDTH);
                     let mid = s0 + h / 2.0;
                     let bars = [
-                        rect(s0 + h - t, s0 + h, u, u + w),         // a: far end
-                        rect(mid, s0 + h, u + w - t, u + w),        // b: far right
-                        rect(s0, mid, u + w - t, u + w),            // c: near right
-                        rect(s0, s0 + t, u, u + w),                 // d: near end
-                        rect(s0, mid, u, u + t),                    // e: near left
-                        rect(mid, s0 + h, u, u + t),                // f: far left
+                        rect(s0 + h - t, s0 + h, u, u + w),           // a: far end
+                        rect(mid, s0 + h, u + w - t, u + w),          // b: far right
+                        rect(s0, mid, u + w - t, u + w),              // c: near right
+                        rect(s0, s0 + t, u, u + w),                   // d: near end
+                        rect(s0, mid, u, u + t),                      // e: near left
+                        rect(mid, s0 + h, u, u + t),                  // f: far left
                         rect(mid - t / 2.0, mid + t / 2.0, u, u + w), // g: middle
                     ];
                     for (bit, bar) in bars.into_iter().enumerate() {
@@ -215,7 +225,12 @@ impl Marking {
 
     /// Chainage and offset extents: `(s_from, s_to, u_from, u_to)`.
     pub fn bounds(&self) -> (f64, f64, f64, f64) {
-        let mut b = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+        let mut b = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
         for p in self.polygons() {
             for (s, u) in p {
                 b = (b.0.min(s), b.1.max(s), b.2.min(u), b.3.max(u));
@@ -258,7 +273,19 @@ mod tests {
     use super::*;
 
     fn marking(kind: MarkingKind, text: &str) -> Marking {
-        Marking { name: "m".into(), kind, fade: 0.5, remission: None, at_m: 10.0, offset_m: 1.0, height_m: 2.5, char_width_m: 0.6, text: text.into(), diameter_m: 0.6, polygons: vec![] }
+        Marking {
+            name: "m".into(),
+            kind,
+            fade: 0.5,
+            remission: None,
+            at_m: 10.0,
+            offset_m: 1.0,
+            height_m: 2.5,
+            char_width_m: 0.6,
+            text: text.into(),
+            diameter_m: 0.6,
+            polygons: vec![],
+        }
     }
 
     #[test]

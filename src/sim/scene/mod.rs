@@ -186,8 +186,9 @@ impl Scene {
 
     /// Seconds since the Unix epoch of `start_utc`.
     pub fn start_unix_s(&self) -> Result<i64, SceneError> {
-        parse_utc(&self.start_utc)
-            .ok_or_else(|| self.invalid("start_utc".into(), "YYYY-MM-DDThh:mm:ssZ", &self.start_utc))
+        parse_utc(&self.start_utc).ok_or_else(|| {
+            self.invalid("start_utc".into(), "YYYY-MM-DDThh:mm:ssZ", &self.start_utc)
+        })
     }
 
     fn validate(&self) -> Result<(), SceneError> {
@@ -214,21 +215,49 @@ impl Scene {
         }
         for (i, o) in self.gps_outages.iter().enumerate() {
             if !(o.from_m.is_finite() && o.to_m > o.from_m) {
-                return Err(self.invalid(format!("gps_outages[{i}]"), "from_m < to_m", format!("{}…{}", o.from_m, o.to_m)));
+                return Err(self.invalid(
+                    format!("gps_outages[{i}]"),
+                    "from_m < to_m",
+                    format!("{}…{}", o.from_m, o.to_m),
+                ));
             }
         }
         let v = &self.vehicle;
-        if v.speed_kmh.is_empty() || v.speed_kmh.iter().any(|p| !(p[1] > 0.0 && p[1] < 300.0 && p[0].is_finite())) {
-            return Err(self.invalid("vehicle.speed_kmh".into(), "[chainage_m, speed 0 < km/h < 300] points", format!("{:?}", v.speed_kmh)));
+        if v.speed_kmh.is_empty()
+            || v.speed_kmh
+                .iter()
+                .any(|p| !(p[1] > 0.0 && p[1] < 300.0 && p[0].is_finite()))
+        {
+            return Err(self.invalid(
+                "vehicle.speed_kmh".into(),
+                "[chainage_m, speed 0 < km/h < 300] points",
+                format!("{:?}", v.speed_kmh),
+            ));
         }
         if v.speed_kmh.windows(2).any(|w| w[1][0] <= w[0][0]) {
-            return Err(self.invalid("vehicle.speed_kmh".into(), "increasing chainages", format!("{:?}", v.speed_kmh)));
+            return Err(self.invalid(
+                "vehicle.speed_kmh".into(),
+                "increasing chainages",
+                format!("{:?}", v.speed_kmh),
+            ));
         }
-        let lanes = self.cross_section.iter().map(|c| c.lanes).min().unwrap_or(0);
+        let lanes = self
+            .cross_section
+            .iter()
+            .map(|c| c.lanes)
+            .min()
+            .unwrap_or(0);
         if v.lane == 0 || v.lane > lanes {
-            return Err(self.invalid("vehicle.lane".into(), "a lane number 1…lanes (every section)", v.lane));
+            return Err(self.invalid(
+                "vehicle.lane".into(),
+                "a lane number 1…lanes (every section)",
+                v.lane,
+            ));
         }
-        for (name, x) in [("vehicle.wheelbase_m", v.wheelbase_m), ("vehicle.track_m", v.track_m)] {
+        for (name, x) in [
+            ("vehicle.wheelbase_m", v.wheelbase_m),
+            ("vehicle.track_m", v.track_m),
+        ] {
             if !(x > 0.1 && x < 10.0) {
                 return Err(self.invalid(name.into(), "0.1…10 m", x));
             }
@@ -255,7 +284,9 @@ impl Scene {
 
     /// No GPS fix at `s_m`: an outage zone or a tunnel.
     pub fn gps_blocked(&self, s_m: f64) -> bool {
-        self.gps_outages.iter().any(|o| (o.from_m..=o.to_m).contains(&s_m))
+        self.gps_outages
+            .iter()
+            .any(|o| (o.from_m..=o.to_m).contains(&s_m))
             || self
                 .structures
                 .iter()
@@ -266,7 +297,14 @@ impl Scene {
 /// Seconds since the Unix epoch of `YYYY-MM-DDThh:mm:ssZ` (days from civil after H. Hinnant).
 pub fn parse_utc(text: &str) -> Option<i64> {
     let b = text.as_bytes();
-    if b.len() != 20 || b[4] != b'-' || b[7] != b'-' || b[10] != b'T' || b[13] != b':' || b[16] != b':' || b[19] != b'Z' {
+    if b.len() != 20
+        || b[4] != b'-'
+        || b[7] != b'-'
+        || b[10] != b'T'
+        || b[13] != b':'
+        || b[16] != b':'
+        || b[19] != b'Z'
+    {
         return None;
     }
     let n = |a: usize, e: usize| text.get(a..e)?.parse::<i64>().ok();
@@ -312,11 +350,19 @@ lanes = 2
 lane = 1
 speed_kmh = [[0, 50]]
 "#;
-        let err = Scene::parse(text, Path::new("x.toml")).unwrap_err().to_string();
-        assert!(err.contains("route[0].length_m") && err.contains("x.toml"), "{err}");
-        let err = Scene::parse(&text.replace("-5", "100").replace("lane = 1", "lane = 3"), Path::new("x.toml"))
+        let err = Scene::parse(text, Path::new("x.toml"))
             .unwrap_err()
             .to_string();
+        assert!(
+            err.contains("route[0].length_m") && err.contains("x.toml"),
+            "{err}"
+        );
+        let err = Scene::parse(
+            &text.replace("-5", "100").replace("lane = 1", "lane = 3"),
+            Path::new("x.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(err.contains("vehicle.lane"), "{err}");
     }
 }

@@ -39,13 +39,17 @@ pub enum RouteSegment {
 impl RouteSegment {
     pub fn length_m(&self) -> f64 {
         match self {
-            RouteSegment::Straight { length_m, .. } | RouteSegment::Curve { length_m, .. } => *length_m,
+            RouteSegment::Straight { length_m, .. } | RouteSegment::Curve { length_m, .. } => {
+                *length_m
+            }
         }
     }
 
     fn grade(&self) -> f64 {
         match self {
-            RouteSegment::Straight { grade_pct, .. } | RouteSegment::Curve { grade_pct, .. } => grade_pct / 100.0,
+            RouteSegment::Straight { grade_pct, .. } | RouteSegment::Curve { grade_pct, .. } => {
+                grade_pct / 100.0
+            }
         }
     }
 
@@ -53,7 +57,11 @@ impl RouteSegment {
     fn curvature_per_m(&self) -> f64 {
         match self {
             RouteSegment::Straight { .. } => 0.0,
-            RouteSegment::Curve { radius_m, direction, .. } => match direction {
+            RouteSegment::Curve {
+                radius_m,
+                direction,
+                ..
+            } => match direction {
                 Turn::Left => 1.0 / radius_m,
                 Turn::Right => -1.0 / radius_m,
             },
@@ -66,7 +74,11 @@ impl RouteSegment {
             return Err(scene.invalid(format!("route[{i}].length_m"), "0 < length < 1000 km", l));
         }
         if !(self.grade().abs() < 0.3) {
-            return Err(scene.invalid(format!("route[{i}].grade_pct"), "−30…30 %", self.grade() * 100.0));
+            return Err(scene.invalid(
+                format!("route[{i}].grade_pct"),
+                "−30…30 %",
+                self.grade() * 100.0,
+            ));
         }
         if let RouteSegment::Curve { radius_m, .. } = self {
             if !(*radius_m >= 5.0 && radius_m.is_finite()) {
@@ -121,7 +133,14 @@ impl Route {
         let mut knots = Vec::new();
         for seg in segments {
             let (l, k) = (seg.length_m(), seg.curvature_per_m());
-            pieces.push(Piece { start_m: s, length_m: l, east_m: e, north_m: n, yaw_rad: yaw, curvature_per_m: k });
+            pieces.push(Piece {
+                start_m: s,
+                length_m: l,
+                east_m: e,
+                north_m: n,
+                yaw_rad: yaw,
+                curvature_per_m: k,
+            });
             let (de, dn, dyaw) = advance(l, yaw, k);
             e += de;
             n += dn;
@@ -139,7 +158,12 @@ impl Route {
             let prev = up.last().copied().unwrap_or(0.0);
             up.push(prev + (b.0 - a.0) * (a.1 + b.1) / 2.0);
         }
-        Self { pieces, grade_knots: knots, up_knots: up, length_m: s }
+        Self {
+            pieces,
+            grade_knots: knots,
+            up_knots: up,
+            length_m: s,
+        }
     }
 
     pub fn length_m(&self) -> f64 {
@@ -158,12 +182,24 @@ impl Route {
         let (east_m, north_m, yaw_rad, curvature_per_m) = match piece {
             Some(p) => {
                 let (de, dn, dyaw) = advance(s - p.start_m, p.yaw_rad, p.curvature_per_m);
-                (p.east_m + de, p.north_m + dn, p.yaw_rad + dyaw, p.curvature_per_m)
+                (
+                    p.east_m + de,
+                    p.north_m + dn,
+                    p.yaw_rad + dyaw,
+                    p.curvature_per_m,
+                )
             }
             None => (0.0, 0.0, 0.0, 0.0),
         };
         let (up_m, grade) = self.elevation(s);
-        RoadPose { east_m, north_m, up_m, yaw_rad, grade, curvature_per_m }
+        RoadPose {
+            east_m,
+            north_m,
+            up_m,
+            yaw_rad,
+            grade,
+            curvature_per_m,
+        }
     }
 
     /// Elevation and grade at `s` (grade linear between knots, elevation its integral).
@@ -204,12 +240,20 @@ mod tests {
     fn a_quarter_circle_ends_where_geometry_says() {
         let r = 100.0;
         let route = Route::new(
-            &[RouteSegment::Curve { length_m: r * std::f64::consts::FRAC_PI_2, radius_m: r, direction: Turn::Left, grade_pct: 0.0 }],
+            &[RouteSegment::Curve {
+                length_m: r * std::f64::consts::FRAC_PI_2,
+                radius_m: r,
+                direction: Turn::Left,
+                grade_pct: 0.0,
+            }],
             0.0,
         );
         // Heading north, turning left by 90° around a centre 100 m west: ends 100 m west, 100 m north.
         let end = route.pose(route.length_m());
-        assert!((end.east_m + r).abs() < 1e-9 && (end.north_m - r).abs() < 1e-9, "{end:?}");
+        assert!(
+            (end.east_m + r).abs() < 1e-9 && (end.north_m - r).abs() < 1e-9,
+            "{end:?}"
+        );
         assert!((end.yaw_rad - std::f64::consts::PI).abs() < 1e-12);
     }
 
@@ -217,8 +261,14 @@ mod tests {
     fn grades_interpolate_between_midpoints_and_integrate_to_elevation() {
         let route = Route::new(
             &[
-                RouteSegment::Straight { length_m: 100.0, grade_pct: -4.0 },
-                RouteSegment::Straight { length_m: 100.0, grade_pct: 4.0 },
+                RouteSegment::Straight {
+                    length_m: 100.0,
+                    grade_pct: -4.0,
+                },
+                RouteSegment::Straight {
+                    length_m: 100.0,
+                    grade_pct: 4.0,
+                },
             ],
             0.0,
         );

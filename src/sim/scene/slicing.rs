@@ -4,7 +4,7 @@
 //! right), `z_m` = height above the nominal road. The road surface follows the true wheel
 //! path profiles, linear across the road between the two paths and level beyond them.
 
-use super::cross_section::{CONCRETE_REMISSION, LineStyle};
+use super::cross_section::{LineStyle, CONCRETE_REMISSION};
 use super::markings::spans_at;
 use super::structures::{in_beam, polyline, Structure, Underside, WallSides};
 use super::surface::{Material, WheelPaths};
@@ -46,7 +46,11 @@ impl Ground {
 pub fn lane_centre(scene: &Scene, lane: u32, s_m: f64) -> f64 {
     let layout = scene.section_at(s_m).layout();
     let i = (lane.max(1) - 1) as usize;
-    layout.lanes.get(i).or(layout.lanes.last()).map_or(0.0, |(a, b)| (a + b) / 2.0)
+    layout
+        .lanes
+        .get(i)
+        .or(layout.lanes.last())
+        .map_or(0.0, |(a, b)| (a + b) / 2.0)
 }
 
 /// Material of the road at `s_m`.
@@ -60,7 +64,12 @@ pub fn material_at(scene: &Scene, s_m: f64) -> Material {
 }
 
 fn seg(kind: SurfaceKind, a: (f64, f64), b: (f64, f64), remission: f64) -> Surface {
-    Surface { kind, from: Point { y_m: a.0, z_m: a.1 }, to: Point { y_m: b.0, z_m: b.1 }, remission }
+    Surface {
+        kind,
+        from: Point { y_m: a.0, z_m: a.1 },
+        to: Point { y_m: b.0, z_m: b.1 },
+        remission,
+    }
 }
 
 /// The slice at chainage `s_m`.
@@ -78,13 +87,24 @@ pub fn slice_at(scene: &Scene, ground: &Ground, s_m: f64) -> Slice {
         .lines
         .iter()
         .filter(|l| section.painted_at(l.style, s_m) && l.style != LineStyle::None)
-        .map(|l| (l.centre_m - l.width_m / 2.0, l.centre_m + l.width_m / 2.0, line_remission, SurfaceKind::PaintedLine))
+        .map(|l| {
+            (
+                l.centre_m - l.width_m / 2.0,
+                l.centre_m + l.width_m / 2.0,
+                line_remission,
+                SurfaceKind::PaintedLine,
+            )
+        })
         .collect();
     for m in &scene.markings {
         let (s0, s1, _, _) = m.bounds();
         if (s0..=s1).contains(&s_m) {
             let r = m.remission_over(base_remission);
-            paint.extend(spans_at(&m.polygons(), s_m).into_iter().map(|(a, b)| (a, b, r, SurfaceKind::Marking)));
+            paint.extend(
+                spans_at(&m.polygons(), s_m)
+                    .into_iter()
+                    .map(|(a, b)| (a, b, r, SurfaceKind::Marking)),
+            );
         }
     }
     let (lo, hi) = layout.extent_m;
@@ -104,7 +124,10 @@ pub fn slice_at(scene: &Scene, ground: &Ground, s_m: f64) -> Slice {
     for w in breaks.windows(2) {
         let (a, b) = (w[0], w[1]);
         let mid = (a + b) / 2.0;
-        let curb = layout.curbs.iter().find(|c| (c.top_from_m..=c.top_to_m).contains(&mid));
+        let curb = layout
+            .curbs
+            .iter()
+            .find(|c| (c.top_from_m..=c.top_to_m).contains(&mid));
         let (lift, kind, remission) = match curb {
             Some(c) => (c.height_m, SurfaceKind::Curb, CONCRETE_REMISSION),
             None => match paint.iter().rev().find(|p| (p.0..=p.1).contains(&mid)) {
@@ -116,7 +139,12 @@ pub fn slice_at(scene: &Scene, ground: &Ground, s_m: f64) -> Slice {
         let zb = ground.z_m(scene, s_m, b) + lift;
         if let Some((pu, pz)) = prev {
             if (pz - za).abs() > 1e-6 {
-                surfaces.push(seg(SurfaceKind::Curb, (pu, pz), (a, za), CONCRETE_REMISSION));
+                surfaces.push(seg(
+                    SurfaceKind::Curb,
+                    (pu, pz),
+                    (a, za),
+                    CONCRETE_REMISSION,
+                ));
             }
         }
         surfaces.push(seg(kind, (a, za), (b, zb), remission));
@@ -134,38 +162,77 @@ pub fn slice_at(scene: &Scene, ground: &Ground, s_m: f64) -> Slice {
 }
 
 /// Adds the structure's cut at `s_rel` over the road spanning `road`.
-fn add_structure(st: &Structure, s_rel: f64, road: (f64, f64), out: &mut Vec<Surface>, arcs: &mut Vec<ArcSurface>) {
+fn add_structure(
+    st: &Structure,
+    s_rel: f64,
+    road: (f64, f64),
+    out: &mut Vec<Surface>,
+    arcs: &mut Vec<ArcSurface>,
+) {
     let (lo, hi) = st.extent(road);
     let r = st.remission();
     let k = SurfaceKind::Structure;
     let camber = st.camber(s_rel);
     let base = |u: f64| st.base(u).map(|z| z + camber);
     match &st.underside {
-        Underside::Flat { height_m } => out.push(seg(k, (lo, height_m + camber), (hi, height_m + camber), r)),
-        Underside::Arch { crown_height_m, crown_offset_m, radius_m } => {
-            let centre = Point { y_m: *crown_offset_m, z_m: crown_height_m + camber - radius_m };
+        Underside::Flat { height_m } => {
+            out.push(seg(k, (lo, height_m + camber), (hi, height_m + camber), r))
+        }
+        Underside::Arch {
+            crown_height_m,
+            crown_offset_m,
+            radius_m,
+        } => {
+            let centre = Point {
+                y_m: *crown_offset_m,
+                z_m: crown_height_m + camber - radius_m,
+            };
             let angle = |u: f64| {
                 let d = (u - crown_offset_m).clamp(-radius_m + 1e-9, radius_m - 1e-9);
                 (radius_m * radius_m - d * d).sqrt().atan2(d).to_degrees()
             };
-            arcs.push(ArcSurface { kind: k, centre, radius_m: *radius_m, from_deg: angle(hi), to_deg: angle(lo), remission: r });
+            arcs.push(ArcSurface {
+                kind: k,
+                centre,
+                radius_m: *radius_m,
+                from_deg: angle(hi),
+                to_deg: angle(lo),
+                remission: r,
+            });
         }
         Underside::Profile { points } => {
-            let mut us: Vec<f64> = points.iter().map(|p| p[0]).filter(|u| (lo..hi).contains(u)).collect();
+            let mut us: Vec<f64> = points
+                .iter()
+                .map(|p| p[0])
+                .filter(|u| (lo..hi).contains(u))
+                .collect();
             us.insert(0, lo);
             us.push(hi);
             for w in us.windows(2) {
-                let (za, zb) = (polyline(points, w[0]).unwrap_or(0.0), polyline(points, w[1]).unwrap_or(0.0));
+                let (za, zb) = (
+                    polyline(points, w[0]).unwrap_or(0.0),
+                    polyline(points, w[1]).unwrap_or(0.0),
+                );
                 out.push(seg(k, (w[0], za + camber), (w[1], zb + camber), r));
             }
         }
     }
     let wall_top = |u: f64| base(u).unwrap_or(DEFAULT_WALL_M);
     if matches!(st.walls, WallSides::Both | WallSides::Left) {
-        out.push(seg(SurfaceKind::Wall, (lo, 0.0), (lo, wall_top(lo)), crate::sim::scene::cross_section::CONCRETE_REMISSION));
+        out.push(seg(
+            SurfaceKind::Wall,
+            (lo, 0.0),
+            (lo, wall_top(lo)),
+            crate::sim::scene::cross_section::CONCRETE_REMISSION,
+        ));
     }
     if matches!(st.walls, WallSides::Both | WallSides::Right) {
-        out.push(seg(SurfaceKind::Wall, (hi, 0.0), (hi, wall_top(hi)), crate::sim::scene::cross_section::CONCRETE_REMISSION));
+        out.push(seg(
+            SurfaceKind::Wall,
+            (hi, 0.0),
+            (hi, wall_top(hi)),
+            crate::sim::scene::cross_section::CONCRETE_REMISSION,
+        ));
     }
     // A hanging box from the base down to `bottom` over [a, b].
     let mut hang = |a: f64, b: f64, bottom: f64| {
@@ -193,11 +260,19 @@ fn add_structure(st: &Structure, s_rel: f64, road: (f64, f64), out: &mut Vec<Sur
     }
     if let Some(cb) = &st.cross_beams {
         if in_beam(cb, s_rel) {
-            let mut us: Vec<f64> = cb.bottom.iter().map(|p| p[0]).filter(|u| (lo..hi).contains(u)).collect();
+            let mut us: Vec<f64> = cb
+                .bottom
+                .iter()
+                .map(|p| p[0])
+                .filter(|u| (lo..hi).contains(u))
+                .collect();
             us.insert(0, lo);
             us.push(hi);
             for w in us.windows(2) {
-                let (za, zb) = (polyline(&cb.bottom, w[0]).unwrap_or(0.0), polyline(&cb.bottom, w[1]).unwrap_or(0.0));
+                let (za, zb) = (
+                    polyline(&cb.bottom, w[0]).unwrap_or(0.0),
+                    polyline(&cb.bottom, w[1]).unwrap_or(0.0),
+                );
                 out.push(seg(k, (w[0], za), (w[1], zb), r));
             }
         }
@@ -207,7 +282,9 @@ fn add_structure(st: &Structure, s_rel: f64, road: (f64, f64), out: &mut Vec<Sur
         if rs.abs() >= 1.0 {
             continue;
         }
-        let rim = st.base(b.offset_m).map_or(b.bottom_m, |z| z + st.camber(b.at_m));
+        let rim = st
+            .base(b.offset_m)
+            .map_or(b.bottom_m, |z| z + st.camber(b.at_m));
         let half_u = (1.0 - rs * rs).sqrt() * b.width_m / 2.0;
         let pts: Vec<(f64, f64)> = (0..=BULGE_SEGMENTS)
             .map(|j| {

@@ -41,11 +41,19 @@ impl StructureKind {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "shape", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Underside {
-    Flat { height_m: f64 },
+    Flat {
+        height_m: f64,
+    },
     /// A cylinder ceiling whose axis runs along the road: crown at `crown_offset_m`.
-    Arch { crown_height_m: f64, crown_offset_m: f64, radius_m: f64 },
+    Arch {
+        crown_height_m: f64,
+        crown_offset_m: f64,
+        radius_m: f64,
+    },
     /// `[u_m, height_m]` points, linear in between, held beyond the ends.
-    Profile { points: Vec<[f64; 2]> },
+    Profile {
+        points: Vec<[f64; 2]>,
+    },
 }
 
 /// A downward dome: lowest (`bottom_m`) at its centre, meeting the base at its rim.
@@ -176,34 +184,67 @@ impl Structure {
 
     pub(crate) fn validate(&self, scene: &Scene, i: usize) -> Result<(), SceneError> {
         let f = |name: &str| format!("structures[{i}].{name}");
-        if !(self.length_m > 0.0 && self.from_m >= 0.0 && self.from_m + self.length_m <= scene.length_m()) {
-            return Err(scene.invalid(f("length_m"), "a structure within the route", format!("{}…{}", self.from_m, self.from_m + self.length_m)));
+        if !(self.length_m > 0.0
+            && self.from_m >= 0.0
+            && self.from_m + self.length_m <= scene.length_m())
+        {
+            return Err(scene.invalid(
+                f("length_m"),
+                "a structure within the route",
+                format!("{}…{}", self.from_m, self.from_m + self.length_m),
+            ));
         }
         match &self.underside {
             Underside::Flat { height_m } if !(*height_m > 2.0 && *height_m < 30.0) => {
                 return Err(scene.invalid(f("underside.height_m"), "2…30 m", height_m))
             }
-            Underside::Arch { radius_m, crown_height_m, .. } if !(*radius_m > 1.0 && *crown_height_m > 2.0) => {
-                return Err(scene.invalid(f("underside.radius_m"), "radius > 1 m, crown > 2 m", radius_m))
+            Underside::Arch {
+                radius_m,
+                crown_height_m,
+                ..
+            } if !(*radius_m > 1.0 && *crown_height_m > 2.0) => {
+                return Err(scene.invalid(
+                    f("underside.radius_m"),
+                    "radius > 1 m, crown > 2 m",
+                    radius_m,
+                ))
             }
-            Underside::Profile { points } if points.len() < 2 || points.windows(2).any(|w| w[1][0] <= w[0][0]) => {
-                return Err(scene.invalid(f("underside.points"), "two or more points with increasing u", points.len()))
+            Underside::Profile { points }
+                if points.len() < 2 || points.windows(2).any(|w| w[1][0] <= w[0][0]) =>
+            {
+                return Err(scene.invalid(
+                    f("underside.points"),
+                    "two or more points with increasing u",
+                    points.len(),
+                ))
             }
             _ => {}
         }
         if let Some(b) = &self.cross_beams {
             if !(b.spacing_m > b.width_m && b.width_m > 0.0 && b.bottom.len() >= 2) {
-                return Err(scene.invalid(f("cross_beams"), "0 < width < spacing, 2+ bottom points", b.spacing_m));
+                return Err(scene.invalid(
+                    f("cross_beams"),
+                    "0 < width < spacing, 2+ bottom points",
+                    b.spacing_m,
+                ));
             }
         }
         if let Some(l) = &self.lights {
             if !(l.spacing_m > l.length_m && l.length_m > 0.0 && l.width_m > 0.0) {
-                return Err(scene.invalid(f("lights"), "0 < length < spacing, width > 0", l.spacing_m));
+                return Err(scene.invalid(
+                    f("lights"),
+                    "0 < length < spacing, width > 0",
+                    l.spacing_m,
+                ));
             }
         }
         for (j, b) in self.bulges.iter().enumerate() {
             if !(b.length_m > 0.0 && b.width_m > 0.0 && (0.0..=self.length_m).contains(&b.at_m)) {
-                return Err(scene.invalid(format!("structures[{i}].bulges[{j}]"), "positive size, at_m inside the structure", b.at_m));
+                return Err(scene.invalid(
+                    format!("structures[{i}].bulges[{j}]"),
+                    "positive size, at_m inside the structure",
+                    b.at_m,
+                ));
             }
         }
         Ok(())
@@ -230,9 +271,14 @@ impl Structure {
     pub fn base(&self, u: f64) -> Option<f64> {
         match &self.underside {
             Underside::Flat { height_m } => Some(*height_m),
-            Underside::Arch { crown_height_m, crown_offset_m, radius_m } => {
+            Underside::Arch {
+                crown_height_m,
+                crown_offset_m,
+                radius_m,
+            } => {
                 let d = u - crown_offset_m;
-                (d.abs() < *radius_m).then(|| crown_height_m - radius_m + (radius_m * radius_m - d * d).sqrt())
+                (d.abs() < *radius_m)
+                    .then(|| crown_height_m - radius_m + (radius_m * radius_m - d * d).sqrt())
             }
             Underside::Profile { points } => polyline(points, u),
         }
@@ -245,7 +291,10 @@ impl Structure {
         }
         let mut z = self.base(u)? + self.camber(s_rel);
         for b in &self.bulges {
-            let (rs, ru) = ((s_rel - b.at_m) / (b.length_m / 2.0), (u - b.offset_m) / (b.width_m / 2.0));
+            let (rs, ru) = (
+                (s_rel - b.at_m) / (b.length_m / 2.0),
+                (u - b.offset_m) / (b.width_m / 2.0),
+            );
             let r2 = rs * rs + ru * ru;
             if r2 < 1.0 {
                 let rim = self.base(b.offset_m).unwrap_or(z) + self.camber(b.at_m);
@@ -255,7 +304,10 @@ impl Structure {
         if let Some(l) = &self.lights {
             let k = ((s_rel - l.first_m) / l.spacing_m).floor();
             let start = l.first_m + k * l.spacing_m;
-            if k >= 0.0 && s_rel - start <= l.length_m && (l.offset_m..=l.offset_m + l.width_m).contains(&u) {
+            if k >= 0.0
+                && s_rel - start <= l.length_m
+                && (l.offset_m..=l.offset_m + l.width_m).contains(&u)
+            {
                 z = z.min(l.bottom_m);
             }
         }
@@ -306,7 +358,11 @@ impl Structure {
         let mut c = vec![a, b];
         c.extend(self.bulges.iter().map(|x| x.offset_m));
         c.extend(self.poles.iter().map(|x| x.offset_m));
-        c.extend(self.girders.iter().flat_map(|g| [g.offset_m, g.offset_m + g.width_m]));
+        c.extend(
+            self.girders
+                .iter()
+                .flat_map(|g| [g.offset_m, g.offset_m + g.width_m]),
+        );
         if let Some(l) = &self.lights {
             c.extend([l.offset_m, l.offset_m + l.width_m]);
         }

@@ -62,7 +62,10 @@ pub enum Roughness {
         /// Or `Gd(n0)` directly, m³.
         gd_n0_m3: Option<f64>,
     },
-    Sine { amplitude_mm: f64, wavelength_m: f64 },
+    Sine {
+        amplitude_mm: f64,
+        wavelength_m: f64,
+    },
     File {
         /// Relative to the scene file.
         path: PathBuf,
@@ -98,14 +101,20 @@ pub struct SurfaceSpec {
 
 /// ISO 8608 `Gd(n0)` of a class letter, m³ (geometric mean of the class).
 pub fn iso8608_gd_n0_m3(class: &str) -> Option<f64> {
-    let k = "ABCDEFGH".find(class.trim().to_ascii_uppercase().as_str()).filter(|_| class.trim().len() == 1)?;
+    let k = "ABCDEFGH"
+        .find(class.trim().to_ascii_uppercase().as_str())
+        .filter(|_| class.trim().len() == 1)?;
     Some(16e-6 * 4f64.powi(k as i32))
 }
 
 impl SurfaceSpec {
     pub(crate) fn validate(&self, scene: &Scene, i: usize) -> Result<(), SceneError> {
         if !(self.to_m > self.from_m && self.from_m >= 0.0) {
-            return Err(scene.invalid(format!("surface[{i}].to_m"), "from_m < to_m", format!("{}…{}", self.from_m, self.to_m)));
+            return Err(scene.invalid(
+                format!("surface[{i}].to_m"),
+                "from_m < to_m",
+                format!("{}…{}", self.from_m, self.to_m),
+            ));
         }
         for (side, r) in [("left", &self.left), ("right", &self.right)] {
             let f = format!("surface[{i}].{side}");
@@ -113,8 +122,13 @@ impl SurfaceSpec {
                 Roughness::Psd { class: Some(c), .. } if iso8608_gd_n0_m3(c).is_none() => {
                     return Err(scene.invalid(f + ".class", "an ISO 8608 class A…H", c))
                 }
-                Roughness::Psd { class: None, gd_n0_m3: None } => return Err(scene.invalid(f, "class or gd_n0_m3", "neither")),
-                Roughness::Psd { gd_n0_m3: Some(g), .. } if !(*g > 0.0 && *g < 1e-2) => {
+                Roughness::Psd {
+                    class: None,
+                    gd_n0_m3: None,
+                } => return Err(scene.invalid(f, "class or gd_n0_m3", "neither")),
+                Roughness::Psd {
+                    gd_n0_m3: Some(g), ..
+                } if !(*g > 0.0 && *g < 1e-2) => {
                     return Err(scene.invalid(f + ".gd_n0_m3", "0…1e-2 m³", g))
                 }
                 Roughness::Sine { wavelength_m, .. } if !(*wavelength_m > 0.1) => {
@@ -125,7 +139,11 @@ impl SurfaceSpec {
         }
         if let Some(j) = self.joints {
             if !(j.spacing_m > 0.5 && j.fault_mm >= 0.0) {
-                return Err(scene.invalid(format!("surface[{i}].joints"), "spacing > 0.5 m, fault ≥ 0", j.spacing_m));
+                return Err(scene.invalid(
+                    format!("surface[{i}].joints"),
+                    "spacing > 0.5 m, fault ≥ 0",
+                    j.spacing_m,
+                ));
             }
         }
         Ok(())
@@ -165,8 +183,15 @@ impl WheelPaths {
                 }
                 None => Vec::new(),
             };
-            for (side, path, stream) in [("left", &mut left, STREAM_LEFT), ("right", &mut right, STREAM_RIGHT)] {
-                let r = if side == "left" { &spec.left } else { &spec.right };
+            for (side, path, stream) in [
+                ("left", &mut left, STREAM_LEFT),
+                ("right", &mut right, STREAM_RIGHT),
+            ] {
+                let r = if side == "left" {
+                    &spec.left
+                } else {
+                    &spec.right
+                };
                 let mut rng = Rng::fork(seed, stream + 16 * i as u64);
                 let heights = generate(scene, i, side, r, b - a, &mut rng)?;
                 for (k, h) in heights.iter().enumerate() {
@@ -175,7 +200,9 @@ impl WheelPaths {
                     let to_end = spec.to_m - s;
                     let w = blend(from_start.min(to_end));
                     let step = spec.joints.map_or(0.0, |j| {
-                        slab.get((from_start / j.spacing_m).floor().max(0.0) as usize).copied().unwrap_or(0.0)
+                        slab.get((from_start / j.spacing_m).floor().max(0.0) as usize)
+                            .copied()
+                            .unwrap_or(0.0)
                     });
                     if let Some(p) = path.get_mut(a + k) {
                         *p += w * (h + step);
@@ -183,7 +210,11 @@ impl WheelPaths {
                 }
             }
         }
-        Ok(Self { interval_m: INTERVAL_M, left_mm: left, right_mm: right })
+        Ok(Self {
+            interval_m: INTERVAL_M,
+            left_mm: left,
+            right_mm: right,
+        })
     }
 
     /// Height of a path at chainage `s_m`, mm (linear between samples).
@@ -210,27 +241,50 @@ fn blend(d_m: f64) -> f64 {
     }
 }
 
-fn generate(scene: &Scene, i: usize, side: &str, r: &Roughness, n: usize, rng: &mut Rng) -> Result<Vec<f64>, SceneError> {
+fn generate(
+    scene: &Scene,
+    i: usize,
+    side: &str,
+    r: &Roughness,
+    n: usize,
+    rng: &mut Rng,
+) -> Result<Vec<f64>, SceneError> {
     Ok(match r {
         Roughness::Flat => vec![0.0; n],
-        Roughness::Sine { amplitude_mm, wavelength_m } => (0..n)
-            .map(|k| amplitude_mm * (std::f64::consts::TAU * k as f64 * INTERVAL_M / wavelength_m).sin())
+        Roughness::Sine {
+            amplitude_mm,
+            wavelength_m,
+        } => (0..n)
+            .map(|k| {
+                amplitude_mm * (std::f64::consts::TAU * k as f64 * INTERVAL_M / wavelength_m).sin()
+            })
             .collect(),
         Roughness::Psd { class, gd_n0_m3 } => {
-            let gd = gd_n0_m3.or_else(|| class.as_deref().and_then(iso8608_gd_n0_m3)).unwrap_or(0.0);
+            let gd = gd_n0_m3
+                .or_else(|| class.as_deref().and_then(iso8608_gd_n0_m3))
+                .unwrap_or(0.0);
             psd_profile_mm(gd, n, rng)
         }
         Roughness::File { path, track, scale } => {
             let full = scene.base_dir.join(path);
             let field = format!("surface[{i}].{side}.path");
-            let profile = crate::profile::read(&full, &crate::profile::ReadOptions::default()).map_err(|e| {
-                SceneError::Profile { path: scene.path.clone(), field: field.clone(), source: Box::new(e) }
-            })?;
+            let profile = crate::profile::read(&full, &crate::profile::ReadOptions::default())
+                .map_err(|e| SceneError::Profile {
+                    path: scene.path.clone(),
+                    field: field.clone(),
+                    source: Box::new(e),
+                })?;
             let t = match track {
                 Some(name) => profile.tracks.iter().find(|t| &t.name == name),
                 None => profile.tracks.first(),
             }
-            .ok_or_else(|| scene.invalid(field.clone(), "a track in the file", track.clone().unwrap_or_default()))?;
+            .ok_or_else(|| {
+                scene.invalid(
+                    field.clone(),
+                    "a track in the file",
+                    track.clone().unwrap_or_default(),
+                )
+            })?;
             if t.elevation_mm.len() < 2 {
                 return Err(scene.invalid(field, "a profile of 2+ samples", t.elevation_mm.len()));
             }
@@ -302,6 +356,9 @@ mod tests {
         }
         let var = total / runs as f64;
         // Long waves dominate; over 2 km the sample variance is within ~30 % of the ensemble.
-        assert!((var / expected_mm2 - 1.0).abs() < 0.35, "{var} vs {expected_mm2}");
+        assert!(
+            (var / expected_mm2 - 1.0).abs() < 0.35,
+            "{var} vs {expected_mm2}"
+        );
     }
 }

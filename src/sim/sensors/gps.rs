@@ -60,12 +60,23 @@ pub struct GpsModel {
 
 impl GpsModel {
     pub fn new(settings: GpsSettings, noise_scale: f64, rng: Rng) -> Self {
-        Self { settings, noise_scale, rng, error_m: [0.0; 3], last_t_s: None }
+        Self {
+            settings,
+            noise_scale,
+            rng,
+            error_m: [0.0; 3],
+            last_t_s: None,
+        }
     }
 
     fn advance_error(&mut self, t_s: f64) {
         let s = self.settings;
-        let sig = [s.sigma_horizontal_m, s.sigma_horizontal_m, s.sigma_vertical_m].map(|x| x * self.noise_scale);
+        let sig = [
+            s.sigma_horizontal_m,
+            s.sigma_horizontal_m,
+            s.sigma_vertical_m,
+        ]
+        .map(|x| x * self.noise_scale);
         match self.last_t_s {
             None => {
                 for (e, sg) in self.error_m.iter_mut().zip(sig) {
@@ -84,7 +95,13 @@ impl GpsModel {
     }
 
     /// The sentences of one epoch at `t_ns` (UTC), each with CR LF.
-    pub fn epoch(&mut self, t_ns: u64, state: &VehicleState, origin: &Origin, blocked: bool) -> Vec<Vec<u8>> {
+    pub fn epoch(
+        &mut self,
+        t_ns: u64,
+        state: &VehicleState,
+        origin: &Origin,
+        blocked: bool,
+    ) -> Vec<Vec<u8>> {
         let s = self.settings;
         self.advance_error(state.t_s);
         let (date, time) = utc_parts(t_ns);
@@ -147,7 +164,12 @@ impl GpsModel {
             sigma_lon_m: some(sh),
             sigma_alt_m: some(s.sigma_vertical_m * self.noise_scale),
         };
-        let zda = Zda { utc_time: Some(time), date: Some(date), zone_hours: Some(0), zone_minutes: Some(0) };
+        let zda = Zda {
+            utc_time: Some(time),
+            date: Some(date),
+            zone_hours: Some(0),
+            zone_minutes: Some(0),
+        };
         [
             encode::gga(TALKER, &gga),
             encode::rmc(TALKER, &rmc),
@@ -168,7 +190,12 @@ mod tests {
 
     #[test]
     fn one_minute_of_latitude_is_about_a_nautical_mile() {
-        let o = Origin { lat_deg: 45.0, lon_deg: 0.0, height_m: 0.0, heading_deg: 0.0 };
+        let o = Origin {
+            lat_deg: 45.0,
+            lon_deg: 0.0,
+            height_m: 0.0,
+            heading_deg: 0.0,
+        };
         // WGS-84 meridian arc at 45°: 1 852.25 m per minute (a nautical mile was defined near it).
         let (lat, lon, _) = geodetic_from_enu(&o, [0.0, 1852.25, 0.0]);
         assert!(((lat - 45.0) * 60.0 - 1.0).abs() < 1e-4 && lon == 0.0);

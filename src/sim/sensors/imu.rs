@@ -38,7 +38,14 @@ impl ImuModel {
         let ab = settings.accel_bias_mps2 * noise_scale;
         let gyro_bias_rad_s = [0; 3].map(|_| rng.normal() * gb);
         let accel_bias_mps2 = [0; 3].map(|_| rng.normal() * ab);
-        Self { settings, noise_scale, rng, gyro_bias_rad_s, accel_bias_mps2, counter: 0 }
+        Self {
+            settings,
+            noise_scale,
+            rng,
+            gyro_bias_rad_s,
+            accel_bias_mps2,
+            counter: 0,
+        }
     }
 
     /// The gyro bias drawn for this run, rad/s (for tests and the truth).
@@ -69,7 +76,10 @@ impl ImuModel {
         let (date, time) = utc_parts(t_ns);
         let packets = [
             Mtdata2Packet::PacketCounter(self.counter),
-            Mtdata2Packet::SampleTimeFine(((since_power_on_s * f64::from(SAMPLE_TIME_FINE_HZ)).round() as u64 & 0xFFFF_FFFF) as u32),
+            Mtdata2Packet::SampleTimeFine(
+                ((since_power_on_s * f64::from(SAMPLE_TIME_FINE_HZ)).round() as u64 & 0xFFFF_FFFF)
+                    as u32,
+            ),
             Mtdata2Packet::UtcTime(XsensUtc {
                 nanosecond: time.nanosecond,
                 year: date.year,
@@ -80,9 +90,18 @@ impl ImuModel {
                 second: time.second,
                 flags: UTC_FLAGS_VALID,
             }),
-            Mtdata2Packet::Vector { id: ID_EULER_ENU_F32, values: euler.to_vec() },
-            Mtdata2Packet::Vector { id: ID_ACCELERATION_F32, values: acc.to_vec() },
-            Mtdata2Packet::Vector { id: ID_RATE_OF_TURN_F32, values: gyro.to_vec() },
+            Mtdata2Packet::Vector {
+                id: ID_EULER_ENU_F32,
+                values: euler.to_vec(),
+            },
+            Mtdata2Packet::Vector {
+                id: ID_ACCELERATION_F32,
+                values: acc.to_vec(),
+            },
+            Mtdata2Packet::Vector {
+                id: ID_RATE_OF_TURN_F32,
+                values: gyro.to_vec(),
+            },
         ];
         self.counter = self.counter.wrapping_add(1);
         // Both encoders fail only on malformed packets or > 4 kB payloads; ours are neither.

@@ -15,7 +15,9 @@
 
 use crate::sensors::lms::framing::{encode_frame, Dialect};
 use crate::sensors::lms::lms400::{Lms400Format, Lms400Scan};
-use crate::sensors::lms::scandata::{Channel, ScanData, ScanSource, ANGLE_UNITS_PER_DEG, SCAN_FREQUENCY_UNITS_PER_HZ};
+use crate::sensors::lms::scandata::{
+    Channel, ScanData, ScanSource, ANGLE_UNITS_PER_DEG, SCAN_FREQUENCY_UNITS_PER_HZ,
+};
 use crate::sensors::lms::telegram::Reply;
 use crate::sim::lms_state::{distance_mm, remission_u8, LMS111_SERIAL_NUMBER};
 use crate::sim::noise::Rng;
@@ -36,7 +38,11 @@ pub enum Device {
 }
 
 /// Where the scanner is in the slice and the slice angle of its device 0° beam.
-pub fn scanner_in_slice(state: &VehicleState, ground_z_m: f64, s: &ScannerSettings) -> (Point, f64) {
+pub fn scanner_in_slice(
+    state: &VehicleState,
+    ground_z_m: f64,
+    s: &ScannerSettings,
+) -> (Point, f64) {
     let (sr, cr) = state.roll_rad.sin_cos();
     // Vehicle y (left) is −u; roll (left side up) turns the body clockwise seen from behind.
     let origin = Point {
@@ -51,12 +57,19 @@ pub fn scanner_in_slice(state: &VehicleState, ground_z_m: f64, s: &ScannerSettin
 }
 
 /// One noise-free beam: true range and effective remission, `None` without an echo.
-pub fn cast_beam(slice: &Slice, origin: Point, angle_deg: f64, s: &ScannerSettings) -> Option<(f64, f64)> {
+pub fn cast_beam(
+    slice: &Slice,
+    origin: Point,
+    angle_deg: f64,
+    s: &ScannerSettings,
+) -> Option<(f64, f64)> {
     let centre = slice.cast(origin, angle_deg)?;
     let mut best = centre;
     if s.divergence_rad > 0.0 || s.exit_diameter_mm > 0.0 {
         let spot_m = centre.range_m * s.divergence_rad + s.exit_diameter_mm / 1000.0;
-        let half_deg = (spot_m / 2.0 / centre.range_m.max(1e-3)).atan().to_degrees();
+        let half_deg = (spot_m / 2.0 / centre.range_m.max(1e-3))
+            .atan()
+            .to_degrees();
         for edge in [angle_deg - half_deg, angle_deg + half_deg] {
             if let Some(h) = slice.cast(origin, edge) {
                 if h.range_m < best.range_m {
@@ -66,8 +79,11 @@ pub fn cast_beam(slice: &Slice, origin: Point, angle_deg: f64, s: &ScannerSettin
         }
     }
     let rho = best.remission * best.incidence_cos;
-    let limit = s.range_at_13pct_m.map_or(s.max_range_m, |r13| (r13 * (rho / REFERENCE_REMISSION).sqrt()).min(s.max_range_m));
-    (best.range_m >= s.min_range_m && best.range_m <= limit && rho >= MIN_REMISSION).then_some((best.range_m, rho))
+    let limit = s.range_at_13pct_m.map_or(s.max_range_m, |r13| {
+        (r13 * (rho / REFERENCE_REMISSION).sqrt()).min(s.max_range_m)
+    });
+    (best.range_m >= s.min_range_m && best.range_m <= limit && rho >= MIN_REMISSION)
+        .then_some((best.range_m, rho))
 }
 
 /// One emulated scanner: its error draw, counters and framing.
@@ -87,16 +103,32 @@ impl ScannerModel {
     pub fn new(device: Device, settings: ScannerSettings, noise_scale: f64, mut rng: Rng) -> Self {
         let ripple_m = rng.uniform(0.25, 0.5) * settings.systematic_mm / 1000.0;
         let ripple_phase = rng.uniform(0.0, std::f64::consts::TAU);
-        Self { device, settings, noise_scale, rng, ripple_m, ripple_phase, counter: 0, scan_index: 0 }
+        Self {
+            device,
+            settings,
+            noise_scale,
+            rng,
+            ripple_m,
+            ripple_phase,
+            counter: 0,
+            scan_index: 0,
+        }
     }
 
     /// Beam count of the configured field.
     pub fn beams(&self) -> usize {
-        ((self.settings.stop_deg - self.settings.start_deg) / self.settings.step_deg).round() as usize + 1
+        ((self.settings.stop_deg - self.settings.start_deg) / self.settings.step_deg).round()
+            as usize
+            + 1
     }
 
     /// Measured distances (mm, 0 = no echo) and remissions of one scan.
-    pub fn measure(&mut self, slice: &Slice, origin: Point, rotation_deg: f64) -> (Vec<u16>, Vec<f64>) {
+    pub fn measure(
+        &mut self,
+        slice: &Slice,
+        origin: Point,
+        rotation_deg: f64,
+    ) -> (Vec<u16>, Vec<f64>) {
         let s = self.settings;
         let n = self.beams();
         let mut dist = Vec::with_capacity(n);
@@ -105,7 +137,8 @@ impl ScannerModel {
             let device_deg = s.start_deg + i as f64 * s.step_deg;
             match cast_beam(slice, origin, rotation_deg + device_deg, &s) {
                 Some((range, rho)) => {
-                    let sys = self.ripple_m * (2.0 * device_deg.to_radians() + self.ripple_phase).sin();
+                    let sys =
+                        self.ripple_m * (2.0 * device_deg.to_radians() + self.ripple_phase).sin();
                     let noise = self.rng.normal() * s.sigma_mm / 1000.0;
                     dist.push(distance_mm(Some(range + self.noise_scale * (sys + noise))));
                     rem.push(rho);
@@ -143,19 +176,38 @@ impl ScannerModel {
                     digital_inputs: [0, 0],
                     digital_outputs: [0, 0],
                     layer_angle: 0,
-                    scan_frequency_centihz: (s.rate_hz * SCAN_FREQUENCY_UNITS_PER_HZ).round() as u32,
+                    scan_frequency_centihz: (s.rate_hz * SCAN_FREQUENCY_UNITS_PER_HZ).round()
+                        as u32,
                     // Beams per second over a full turn, in 100 Hz (reference §3).
-                    measurement_frequency_100hz: (s.rate_hz * 360.0 / s.step_deg / 100.0).round() as u32,
+                    measurement_frequency_100hz: (s.rate_hz * 360.0 / s.step_deg / 100.0).round()
+                        as u32,
                     encoders: Vec::new(),
-                    channels_16bit: vec![Channel { name: *b"DIST1", scale_factor: 1.0, scale_offset: 0.0, start_angle_1e4deg: start, angular_step_1e4deg: step, values: dist }],
-                    channels_8bit: vec![Channel { name: *b"RSSI1", scale_factor: 1.0, scale_offset: 0.0, start_angle_1e4deg: start, angular_step_1e4deg: step, values: rem.iter().map(|&r| remission_u8(r)).collect() }],
+                    channels_16bit: vec![Channel {
+                        name: *b"DIST1",
+                        scale_factor: 1.0,
+                        scale_offset: 0.0,
+                        start_angle_1e4deg: start,
+                        angular_step_1e4deg: step,
+                        values: dist,
+                    }],
+                    channels_8bit: vec![Channel {
+                        name: *b"RSSI1",
+                        scale_factor: 1.0,
+                        scale_offset: 0.0,
+                        start_angle_1e4deg: start,
+                        angular_step_1e4deg: step,
+                        values: rem.iter().map(|&r| remission_u8(r)).collect(),
+                    }],
                     position: None,
                     device_name: None,
                     comment: None,
                     timestamp: None,
                     event: None,
                 };
-                let reply = Reply::Scan { source: ScanSource::Stream, scan: Box::new(scan) };
+                let reply = Reply::Scan {
+                    source: ScanSource::Stream,
+                    scan: Box::new(scan),
+                };
                 encode_frame(Dialect::ColaB, &reply.encode(Dialect::ColaB))
             }
             Device::Lms400 => {
@@ -172,7 +224,10 @@ impl ScannerModel {
                     remissions: rem.iter().map(|&r| remission_u8(r)).collect(),
                     trailer: Lms400Scan::trailer_with(counter, 0),
                 };
-                encode_frame(Dialect::ColaB, &Reply::Lms400Scan(Box::new(scan)).encode(Dialect::ColaB))
+                encode_frame(
+                    Dialect::ColaB,
+                    &Reply::Lms400Scan(Box::new(scan)).encode(Dialect::ColaB),
+                )
             }
         }
     }
@@ -185,13 +240,25 @@ mod tests {
     use crate::sim::slice::{ArcSurface, FlatRoad, SurfaceKind};
 
     fn level(u: f64) -> VehicleState {
-        VehicleState { u_m: u, ..Default::default() }
+        VehicleState {
+            u_m: u,
+            ..Default::default()
+        }
     }
 
     #[test]
     fn flat_road_at_a_known_height_every_beam_is_h_over_cos() {
-        let slice = FlatRoad { ceiling_height_m: 50.0, ..FlatRoad::default() }.slice();
-        let s = ScannerSettings { divergence_rad: 0.0, exit_diameter_mm: 0.0, facing: Facing::Down, ..LMS400 };
+        let slice = FlatRoad {
+            ceiling_height_m: 50.0,
+            ..FlatRoad::default()
+        }
+        .slice();
+        let s = ScannerSettings {
+            divergence_rad: 0.0,
+            exit_diameter_mm: 0.0,
+            facing: Facing::Down,
+            ..LMS400
+        };
         let (origin, rot) = scanner_in_slice(&level(0.0), 0.0, &s);
         assert!((origin.z_m - s.z_m).abs() < 1e-12);
         for k in 0..=28 {
@@ -206,7 +273,11 @@ mod tests {
     fn a_vertical_wall_is_at_its_distance_over_cos_and_roll_tilts_the_plane() {
         let road = FlatRoad::default();
         let slice = road.slice();
-        let s = ScannerSettings { divergence_rad: 0.0, exit_diameter_mm: 0.0, ..LMS111 };
+        let s = ScannerSettings {
+            divergence_rad: 0.0,
+            exit_diameter_mm: 0.0,
+            ..LMS111
+        };
         let (origin, rot) = scanner_in_slice(&level(0.0), 0.0, &s);
         let d = road.half_width_m() - origin.y_m;
         for dev in [0.0_f64, 10.0, 20.0] {
@@ -214,7 +285,10 @@ mod tests {
             assert!((range - d / dev.to_radians().cos()).abs() < 1e-9);
         }
         // Rolled 2° (left side up): device 90° leans right by 2°; the ceiling is still flat.
-        let rolled = VehicleState { roll_rad: 2f64.to_radians(), ..level(0.0) };
+        let rolled = VehicleState {
+            roll_rad: 2f64.to_radians(),
+            ..level(0.0)
+        };
         let (o2, r2) = scanner_in_slice(&rolled, 0.0, &s);
         let (range, _) = cast_beam(&slice, o2, r2 + 90.0, &s).unwrap();
         let h = road.ceiling_height_m - o2.z_m;
@@ -225,13 +299,30 @@ mod tests {
     fn a_cylinder_ceiling_is_met_at_radius_minus_offset_along_radial_beams() {
         // Scanner on the axis of a 6 m radius arch: every upward beam meets it at 6 m − 0.
         let mut slice = FlatRoad::default().slice();
-        slice.surfaces.retain(|x| x.kind != SurfaceKind::Ceiling && x.kind != SurfaceKind::Wall);
+        slice
+            .surfaces
+            .retain(|x| x.kind != SurfaceKind::Ceiling && x.kind != SurfaceKind::Wall);
         let centre = Point { y_m: 0.0, z_m: 2.3 };
-        slice.arcs.push(ArcSurface { kind: SurfaceKind::Structure, centre, radius_m: 6.0, from_deg: 10.0, to_deg: 170.0, remission: 0.5 });
-        let s = ScannerSettings { divergence_rad: 0.0, exit_diameter_mm: 0.0, range_at_13pct_m: None, ..LMS111 };
+        slice.arcs.push(ArcSurface {
+            kind: SurfaceKind::Structure,
+            centre,
+            radius_m: 6.0,
+            from_deg: 10.0,
+            to_deg: 170.0,
+            remission: 0.5,
+        });
+        let s = ScannerSettings {
+            divergence_rad: 0.0,
+            exit_diameter_mm: 0.0,
+            range_at_13pct_m: None,
+            ..LMS111
+        };
         for dev in [20.0_f64, 60.0, 90.0, 135.0] {
             let (range, rho) = cast_beam(&slice, centre, dev, &s).unwrap();
-            assert!((range - 6.0).abs() < 1e-9 && (rho - 0.5).abs() < 1e-9, "{dev}");
+            assert!(
+                (range - 6.0).abs() < 1e-9 && (rho - 0.5).abs() < 1e-9,
+                "{dev}"
+            );
         }
         // Off the axis by 1 m: the upward beam meets z with (1)² + z² = 36.
         let off = Point { y_m: 1.0, z_m: 2.3 };
@@ -244,11 +335,36 @@ mod tests {
         let s = LMS111;
         let mut slice = Slice::default();
         // A 13 % wall 12 m away: beyond the 10 m reach at 13 %.
-        slice.surfaces.push(crate::sim::slice::Surface { kind: SurfaceKind::Wall, from: Point { y_m: 12.0, z_m: -5.0 }, to: Point { y_m: 12.0, z_m: 5.0 }, remission: 0.13 });
-        assert_eq!(cast_beam(&slice, Point { y_m: 0.0, z_m: 0.0 }, 0.0, &s), None);
+        slice.surfaces.push(crate::sim::slice::Surface {
+            kind: SurfaceKind::Wall,
+            from: Point {
+                y_m: 12.0,
+                z_m: -5.0,
+            },
+            to: Point {
+                y_m: 12.0,
+                z_m: 5.0,
+            },
+            remission: 0.13,
+        });
+        assert_eq!(
+            cast_beam(&slice, Point { y_m: 0.0, z_m: 0.0 }, 0.0, &s),
+            None
+        );
         assert!(cast_beam(&slice, Point { y_m: 3.0, z_m: 0.0 }, 0.0, &s).is_some());
         // A 20 mm pole 25…45 mm beside the beam axis at 4 m: inside the 68 mm spot's edge.
-        slice.surfaces.push(crate::sim::slice::Surface { kind: SurfaceKind::Structure, from: Point { y_m: 4.0, z_m: 0.025 }, to: Point { y_m: 4.0, z_m: 0.045 }, remission: 0.5 });
+        slice.surfaces.push(crate::sim::slice::Surface {
+            kind: SurfaceKind::Structure,
+            from: Point {
+                y_m: 4.0,
+                z_m: 0.025,
+            },
+            to: Point {
+                y_m: 4.0,
+                z_m: 0.045,
+            },
+            remission: 0.5,
+        });
         let (range, _) = cast_beam(&slice, Point { y_m: 0.0, z_m: 0.0 }, 0.0, &s).unwrap();
         assert!((range - 4.0).abs() < 1e-3, "{range}");
     }

@@ -25,8 +25,17 @@ pub fn utc_parts(t_ns: u64) -> (UtcDate, UtcTimeOfDay) {
     let month = if mp < 10 { mp + 3 } else { mp - 9 };
     let year = yoe + era * 400 + i64::from(month <= 2);
     (
-        UtcDate { year: year.clamp(0, i64::from(u16::MAX)) as u16, month: month as u8, day: day as u8 },
-        UtcTimeOfDay { hour: (rem / 3600) as u8, minute: (rem % 3600 / 60) as u8, second: (rem % 60) as u8, nanosecond },
+        UtcDate {
+            year: year.clamp(0, i64::from(u16::MAX)) as u16,
+            month: month as u8,
+            day: day as u8,
+        },
+        UtcTimeOfDay {
+            hour: (rem / 3600) as u8,
+            minute: (rem % 3600 / 60) as u8,
+            second: (rem % 60) as u8,
+            nanosecond,
+        },
     )
 }
 
@@ -57,6 +66,9 @@ mod tests {
         // 2026-03-02T01:00:00.25Z = 1 772 413 200.25 s.
         let (d, t) = utc_parts(1_772_413_200_250_000_000);
         assert_eq!((d.year, d.month, d.day), (2026, 3, 2));
-        assert_eq!((t.hour, t.minute, t.second, t.nanosecond), (1, 0, 0, 250_000_000));
+        assert_eq!(
+            (t.hour, t.minute, t.second, t.nanosecond),
+            (1, 0, 0, 250_000_000)
+        );
     }
 }

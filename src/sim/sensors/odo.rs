@@ -23,7 +23,10 @@ pub struct OdoModel {
 
 impl OdoModel {
     pub fn new(settings: OdometerSettings, noise_scale: f64) -> Self {
-        Self { settings, noise_scale }
+        Self {
+            settings,
+            noise_scale,
+        }
     }
 
     /// Effective ticks per true metre (scale error included).
@@ -38,14 +41,21 @@ impl OdoModel {
 
     /// `$PRSODO,<ms since power-on>,<ticks>,F`.
     pub fn counter_line(&self, since_power_on_ms: u64, state: &VehicleState) -> Vec<u8> {
-        let line = CounterLine { time_ms: since_power_on_ms, ticks: (self.ticks(state) & 0xFFFF_FFFF) as u32, direction: Some(Direction::Forward) };
+        let line = CounterLine {
+            time_ms: since_power_on_ms,
+            ticks: (self.ticks(state) & 0xFFFF_FFFF) as u32,
+            direction: Some(Direction::Forward),
+        };
         counter_line::encode(&line).into_bytes()
     }
 
     /// UBX ESF-MEAS with the tick count (23 bits) and the speed.
     pub fn esf_meas(&self, since_power_on_ms: u64, state: &VehicleState) -> Vec<u8> {
         let ticks = (self.ticks(state) as u32) & TICK_COUNT_MASK;
-        let speed = ((state.speed_mps() * (1.0 + self.settings.scale_error * self.noise_scale)) / SPEED_MPS_PER_LSB).round() as u32 & TICK_COUNT_MASK;
+        let speed = ((state.speed_mps() * (1.0 + self.settings.scale_error * self.noise_scale))
+            / SPEED_MPS_PER_LSB)
+            .round() as u32
+            & TICK_COUNT_MASK;
         let words = [(TYPE_SINGLE_TICK << 24) | ticks, (TYPE_SPEED << 24) | speed];
         let mut p = Vec::with_capacity(16);
         p.extend_from_slice(&((since_power_on_ms & 0xFFFF_FFFF) as u32).to_le_bytes());

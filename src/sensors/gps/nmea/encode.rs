@@ -67,7 +67,9 @@ fn num(v: Option<f64>, decimals: usize) -> String {
 }
 
 fn date_ddmmyy(d: Option<UtcDate>) -> String {
-    opt(d, |d| format!("{:02}{:02}{:02}", d.day, d.month, d.year % 100))
+    opt(d, |d| {
+        format!("{:02}{:02}{:02}", d.day, d.month, d.year % 100)
+    })
 }
 
 /// GGA: time, lat, N/S, lon, E/W, quality, satellites, HDOP, altitude, M, geoid, M, age, station.
@@ -84,9 +86,17 @@ pub fn gga(talker: &str, g: &Gga) -> String {
         opt(g.satellites, |n| format!("{n:02}")),
         num(g.hdop, 2),
         num(g.alt_m, 3),
-        if g.alt_m.is_some() { "M".into() } else { String::new() },
+        if g.alt_m.is_some() {
+            "M".into()
+        } else {
+            String::new()
+        },
         num(g.geoid_sep_m, 3),
-        if g.geoid_sep_m.is_some() { "M".into() } else { String::new() },
+        if g.geoid_sep_m.is_some() {
+            "M".into()
+        } else {
+            String::new()
+        },
         num(g.dgps_age_s, 1),
         opt(g.dgps_station, |s| format!("{s:04}")),
     ];
@@ -99,7 +109,10 @@ pub fn rmc(talker: &str, r: &Rmc) -> String {
     let [lat, ns] = angle(r.lat_deg, 2, 'N', 'S');
     let [lon, ew] = angle(r.lon_deg, 3, 'E', 'W');
     let (magvar, magvar_ew) = match r.magvar_deg {
-        Some(m) => (format!("{:.1}", m.abs()), if m < 0.0 { "W" } else { "E" }.into()),
+        Some(m) => (
+            format!("{:.1}", m.abs()),
+            if m < 0.0 { "W" } else { "E" }.into(),
+        ),
         None => (String::new(), String::new()),
     };
     let mut fields = vec![
@@ -124,7 +137,13 @@ pub fn rmc(talker: &str, r: &Rmc) -> String {
 
 /// VTG: course true, T, course magnetic, M, speed kn, N, speed km/h, K, mode.
 pub fn vtg(talker: &str, v: &Vtg) -> String {
-    let unit = |x: Option<f64>, u: &str| if x.is_some() { u.to_owned() } else { String::new() };
+    let unit = |x: Option<f64>, u: &str| {
+        if x.is_some() {
+            u.to_owned()
+        } else {
+            String::new()
+        }
+    };
     let fields = [
         num(v.course_true_deg, 2),
         unit(v.course_true_deg, "T"),
@@ -141,7 +160,10 @@ pub fn vtg(talker: &str, v: &Vtg) -> String {
 
 /// GSA: selection, fix type, 12 satellite slots, PDOP, HDOP, VDOP (and system id, NMEA 4.11).
 pub fn gsa(talker: &str, g: &Gsa) -> String {
-    let mut fields = vec![opt(g.selection, String::from), opt(g.fix_type, |f| f.to_string())];
+    let mut fields = vec![
+        opt(g.selection, String::from),
+        opt(g.fix_type, |f| f.to_string()),
+    ];
     for slot in 0..GSA_SATELLITE_SLOTS {
         fields.push(opt(g.satellite_ids.get(slot), |id| format!("{id:02}")));
     }
