@@ -179,6 +179,15 @@ fn console_in_tmux_drives_the_emulated_survey() {
 
     // The panels, drawn from the live recorder's status on TestBackend.
     let mut m = Model::new(Theme::new(Palette::Indexed256), false);
+    wait("the LMS111 at its rate", || {
+        let v = status_json(&socket, false);
+        let r = v["sensors"]
+            .as_array()?
+            .iter()
+            .find(|s| s["name"] == "lms111")?["rate_hz"]
+            .as_f64()?;
+        (45.0..=55.0).contains(&r).then_some(())
+    });
     for i in 0..3 {
         let v = status_json(&socket, true);
         let status = Box::new(RecorderStatus::from_json(&v).unwrap());
@@ -192,7 +201,17 @@ fn console_in_tmux_drives_the_emulated_survey() {
         std::thread::sleep(Duration::from_millis(600));
     }
     let s = screen(&m);
-    assert!(s.contains("LMS111   streaming 50/50"), "{s}");
+    // The emulator streams at the survey's 50 Hz (the rate is measured over 2 s: 45–55).
+    let line = s
+        .lines()
+        .find(|l| l.contains("LMS111   streaming"))
+        .unwrap_or_else(|| panic!("{s}"));
+    let rate: f64 = line
+        .split_whitespace()
+        .find_map(|w| w.strip_suffix("/50"))
+        .and_then(|r| r.parse().ok())
+        .unwrap_or_else(|| panic!("no rate/50 in {line:?}"));
+    assert!((45.0..=55.0).contains(&rate), "{line}");
     assert!(
         s.contains("fix GPS"),
         "emulator's GGA has fix quality 1:\n{s}"

@@ -21,7 +21,9 @@ const ROAD_BAND_MM: i32 = 300;
 /// the left).
 pub fn column(lateral_m: f64, width: usize) -> Option<usize> {
     let f = (HALF_WIDTH_M - lateral_m) / (2.0 * HALF_WIDTH_M);
-    (0.0..1.0).contains(&f).then_some((f * width as f64) as usize)
+    (0.0..1.0)
+        .contains(&f)
+        .then_some((f * width as f64) as usize)
 }
 
 /// The shaded strip: mean remission of the LMS111 road echoes in each column.
