@@ -278,7 +278,7 @@ impl SimSettings {
                 return bad(field, "step > 0, start < stop, min < max range", s.step_deg);
             }
         }
-        if !(self.odometer.ticks_per_m > 0.0) {
+        if self.odometer.ticks_per_m.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return bad("odometer.ticks_per_m", "> 0", self.odometer.ticks_per_m);
         }
         Ok(())

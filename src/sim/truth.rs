@@ -265,9 +265,10 @@ pub fn structure_truth(m: &WorldModel, st: &Structure) -> StructureTruth {
             us.dedup();
             let mut best = (f64::INFINITY, 0.0, a);
             for &s in &ss {
+                let (ul, ur) = m.ground.path_offsets(scene, st.from_m + s);
                 for &u in &us {
                     if let Some(z) = st.underside(s, u) {
-                        let c = z - m.ground.z_m(scene, st.from_m + s, u);
+                        let c = z - m.ground.z_between_m(st.from_m + s, u, ul, ur);
                         if c < best.0 {
                             best = (c, s, u);
                         }
@@ -347,7 +348,7 @@ fn trajectory(m: &WorldModel) -> Vec<PoseTruth> {
                 velocity_enu_mps: st.velocity_enu_mps,
                 roll_deg: st.roll_rad.to_degrees(),
                 pitch_deg: st.pitch_rad.to_degrees(),
-                yaw_deg: st.yaw_rad.to_degrees(),
+                yaw_deg: super::vehicle::wrap(st.yaw_rad).to_degrees(),
             }
         })
         .collect()

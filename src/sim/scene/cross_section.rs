@@ -217,7 +217,10 @@ impl CrossSectionSpec {
                 ));
             }
         }
-        if i > 0 && !(self.from_m > scene.cross_section[i - 1].from_m) {
+        if i > 0
+            && self.from_m.partial_cmp(&scene.cross_section[i - 1].from_m)
+                != Some(std::cmp::Ordering::Greater)
+        {
             return Err(scene.invalid(
                 f("from_m"),
                 "greater than the previous section's",

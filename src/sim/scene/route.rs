@@ -73,7 +73,7 @@ impl RouteSegment {
         if !(l > 0.0 && l < 1e6) {
             return Err(scene.invalid(format!("route[{i}].length_m"), "0 < length < 1000 km", l));
         }
-        if !(self.grade().abs() < 0.3) {
+        if !(-0.3..0.3).contains(&self.grade()) {
             return Err(scene.invalid(
                 format!("route[{i}].grade_pct"),
                 "−30…30 %",
