@@ -22,6 +22,7 @@ pub mod fuzzy;
 pub mod ground;
 pub mod lanes;
 pub mod lines;
+pub mod spot;
 
 #[cfg(test)]
 mod testscan;
@@ -37,6 +38,7 @@ use fuzzy::{FuzzyConfig, StripeFeatures};
 use ground::{fit_ground, Ground, GroundConfig, GroundScratch, GroundSegment};
 use lanes::{LaneConfig, LaneSet};
 use lines::{find_stripes, LineConfig, Stripe};
+use spot::SpotConfig;
 
 /// Everything the monitor needs; all of it configuration, none of it code.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -51,6 +53,8 @@ pub struct MonitorConfig {
     pub fuzzy: FuzzyConfig,
     pub fade: FadeConfig,
     pub lanes: LaneConfig,
+    /// The scanner's spot, for the first-echo correction.
+    pub spot: SpotConfig,
 }
 
 impl Default for MonitorConfig {
@@ -69,6 +73,7 @@ impl Default for MonitorConfig {
             fuzzy: FuzzyConfig::default(),
             fade: FadeConfig::default(),
             lanes: LaneConfig::default(),
+            spot: spot::LMS111_SPOT,
         }
     }
 }
@@ -130,6 +135,7 @@ pub struct Monitor {
     scratch: GroundScratch,
     road: Vec<u32>,
     medians: Vec<f32>,
+    spot_scratch: Vec<f64>,
     raw_stripes: Vec<Stripe>,
     ranges: Vec<f32>,
     remission: Vec<f32>,
@@ -152,6 +158,7 @@ impl Monitor {
             scratch: GroundScratch::default(),
             road: Vec::new(),
             medians: Vec::new(),
+            spot_scratch: Vec::new(),
             raw_stripes: Vec::new(),
             ranges: Vec::new(),
             remission: Vec::new(),
@@ -218,6 +225,31 @@ impl Monitor {
         let out = &mut self.out;
         to_vehicle(scan, &self.vehicle_from_scanner, &mut out.points);
         out.ground = fit_ground(&out.points, &cfg.ground, cfg.vehicle_y_m, &mut self.scratch);
+        let origin = self.vehicle_from_scanner.origin();
+        if let Some(g0) = out.ground {
+            // First-echo correction: road points on the first fit's line, then refit; the
+            // rest (kerbs, walls, ceilings) on their neighbours' local surface.
+            self.road.clear();
+            for &i in &self.scratch.order {
+                let p = &out.points[i as usize];
+                let slack = cfg.ground.inlier_distance_m + 0.012 * (p.y_m - origin.0).abs();
+                if g0.line.signed_distance(p.y_m, p.z_m).abs() < slack {
+                    self.road.push(i);
+                }
+            }
+            spot::correct_on_line(&mut out.points, &self.road, &g0.line, origin, &cfg.spot);
+            let line = g0.line;
+            spot::correct_by_neighbours(
+                &mut out.points,
+                origin,
+                &cfg.spot,
+                0.25,
+                0.03,
+                |p| line.signed_distance(p.y_m, p.z_m) > 0.2,
+                &mut self.spot_scratch,
+            );
+            out.ground = fit_ground(&out.points, &cfg.ground, cfg.vehicle_y_m, &mut self.scratch);
+        }
         std::mem::swap(&mut out.segments, &mut self.scratch.segments);
         out.stripes.clear();
         out.right = None;

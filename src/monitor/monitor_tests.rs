@@ -21,6 +21,8 @@ fn tunnel(extra: &[Seg]) -> Vec<Seg> {
 fn monitor() -> Monitor {
     Monitor::new(MonitorConfig {
         mounting: MOUNT,
+        // The analytic caster casts one exact ray per beam: no spot to correct.
+        spot: spot::SpotConfig::POINT,
         ..MonitorConfig::default()
     })
 }
