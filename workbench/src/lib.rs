@@ -2,5 +2,12 @@
 //!
 //! The IRI computation and the profile formats live in the `roadscan` library, because the
 //! emulator needs them for its ground truth; they are re-exported here for the office verbs.
+//! [`survey`] reduces a run (via [`run_input`]) to cross-sections; [`clearance`] and
+//! [`inventory`] analyse them; [`table`] turns results into polars DataFrames.
+
+pub mod clearance;
+pub mod inventory;
+pub mod run_input;
+pub mod survey;
 
 pub use roadscan::{iri, profile};

@@ -86,7 +86,7 @@ pub fn read(path: &Path, mut visit: impl FnMut(Input<'_>)) -> Result<InputSummar
     let mut topics = Vec::new();
     let mut saw_lms111 = false;
     let mut scan = ScanData::default();
-    let mut fail = |s: &mut InputSummary, what: String| {
+    let fail = |s: &mut InputSummary, what: String| {
         s.decode_failures += 1;
         if s.first_failure.is_none() {
             s.first_failure = Some(what);

@@ -1,0 +1,228 @@
+//! Vertical clearance per structure and lane [thesis §4.5].
+//!
+//! In each cross-section, the clearance of a lane is the lowest overhead surface within the
+//! lane's boundaries, measured from the road; per structure and lane the result is the
+//! minimum over all cross-sections, with its chainage from the structure's entrance, its
+//! offset from the left border, the scanner that saw it and an uncertainty. The LMS400's
+//! denser, more precise scans give the minimum where they reach (up to 3 m above it); the
+//! LMS111 everywhere else.
+//!
+//! Noise: a lane's value in one scan is the lowest mean of [`WINDOW`] neighbouring beams, not
+//! the lowest beam, so that the minimum over thousands of scans is not the noise's tail.
+
+pub mod structures;
+
+use serde::Serialize;
+
+use crate::inventory::lanes::{layout, LaneLayout};
+use crate::survey::{OverheadPoint, ScannerErrors, Section, Survey};
+use structures::Structure;
+
+/// Beams averaged for one height, per scanner.
+pub const WINDOW: usize = 5;
+/// Lateral search beyond the lanes for structure detection, m.
+const DETECT_MARGIN_M: f64 = 0.0;
+/// Sections before and after a structure used for its lane layout, m.
+const LAYOUT_CONTEXT_M: f64 = 30.0;
+
+/// Which scanner measured a minimum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scanner {
+    Lms111,
+    Lms400,
+}
+
+impl Scanner {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scanner::Lms111 => "lms111",
+            Scanner::Lms400 => "lms400",
+        }
+    }
+}
+
+/// One lane's clearance under one structure (keys as in the emulator's truth file).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LaneClearance {
+    /// From the left, from 1.
+    pub lane: u32,
+    pub min_clearance_m: f64,
+    /// From the structure's entrance, m.
+    pub chainage_m: f64,
+    pub offset_from_left_border_m: f64,
+    pub vehicle_lane: bool,
+    pub uncertainty_m: f64,
+    pub scanner: Scanner,
+    /// Clearance ≥ the required clearance; `None` when none was given.
+    pub pass: Option<bool>,
+}
+
+/// One structure's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StructureClearance {
+    pub name: String,
+    pub kind: structures::Kind,
+    /// Entrance chainage on the run, m.
+    pub from_m: f64,
+    pub length_m: f64,
+    pub lane_count: usize,
+    pub lanes: Vec<LaneClearance>,
+}
+
+/// A candidate minimum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Candidate {
+    h_m: f64,
+    y_m: f64,
+    chainage_m: f64,
+    spacing_m: f64,
+}
+
+/// The lowest window mean of `pts` (one scan, beam order) inside `[right_y, left_y]`.
+fn scan_minimum(pts: &[OverheadPoint], right_y: f64, left_y: f64, sigma_m: f64) -> Option<(f64, f64, f64)> {
+    let mut best: Option<(f64, f64, f64)> = None;
+    let inside = |p: &OverheadPoint| (right_y..=left_y).contains(&f64::from(p.y_m));
+    for w in pts.windows(WINDOW) {
+        let contiguous = w.windows(2).all(|ab| ab[1].beam == ab[0].beam + 1);
+        if !contiguous || !w.iter().all(inside) {
+            continue;
+        }
+        let (lo, hi) = w.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+            (lo.min(f64::from(p.h_m)), hi.max(f64::from(p.h_m)))
+        });
+        // A window across a step (pole edge, beam flange) is no surface: skip it.
+        if hi - lo > 6.0 * sigma_m + 0.01 {
+            continue;
+        }
+        let n = WINDOW as f64;
+        let h = w.iter().map(|p| f64::from(p.h_m)).sum::<f64>() / n;
+        let y = w.iter().map(|p| f64::from(p.y_m)).sum::<f64>() / n;
+        let first = w.first().map_or(0.0, |p| f64::from(p.y_m));
+        let last = w.last().map_or(0.0, |p| f64::from(p.y_m));
+        let spacing = (last - first).abs() / (n - 1.0);
+        if best.is_none_or(|b| h < b.0) {
+            best = Some((h, y, spacing));
+        }
+    }
+    best
+}
+
+/// Datasheet-based uncertainty of a window mean, m: the systematic bound as a uniform
+/// distribution, the statistical error over the window, and the lateral spacing of beams
+/// (a feature narrower than the spacing can be missed by up to the local slope × spacing).
+fn uncertainty_m(e: &ScannerErrors, spacing_m: f64) -> f64 {
+    let sys = e.systematic_mm / 1000.0 / 3f64.sqrt();
+    let stat = e.sigma_mm / 1000.0 / (WINDOW as f64).sqrt();
+    let density = 0.1 * spacing_m;
+    (sys * sys + stat * stat + density * density).sqrt()
+}
+
+/// Clearance of every structure in the survey; `required_m` sets pass/fail.
+pub fn clearance(survey: &Survey, required_m: Option<f64>) -> Vec<StructureClearance> {
+    let cal = &survey.calibration;
+    let all: Vec<&Section> = survey.sections.iter().collect();
+    let road = layout(&all, cal.lane_width_m, cal.left_shoulder_m);
+    let (left_y, right_y) = (
+        road.lanes.first().map_or(0.0, |l| l.0) + DETECT_MARGIN_M,
+        road.lanes.last().map_or(0.0, |l| l.1) - DETECT_MARGIN_M,
+    );
+    let found = structures::detect(&survey.sections, right_y, left_y);
+    let mut counts = std::collections::BTreeMap::new();
+    found
+        .iter()
+        .map(|st| {
+            let n = counts.entry(st.kind.name()).or_insert(0);
+            *n += 1;
+            let name = format!("{} {}", st.kind.name(), n);
+            structure_clearance(survey, st, name, required_m)
+        })
+        .collect()
+}
+
+fn structure_clearance(survey: &Survey, st: &Structure, name: String, required_m: Option<f64>) -> StructureClearance {
+    let cal = &survey.calibration;
+    let near: Vec<&Section> = survey
+        .sections
+        .iter()
+        .filter(|s| {
+            s.chainage_m
+                .is_some_and(|c| c >= st.from_m - LAYOUT_CONTEXT_M && c <= st.to_m + LAYOUT_CONTEXT_M)
+        })
+        .collect();
+    let lay: LaneLayout = layout(&near, cal.lane_width_m, cal.left_shoulder_m);
+    let sigma111 = cal.lms111_errors.sigma_mm / 1000.0;
+    let sigma400 = cal.lms400_errors.sigma_mm / 1000.0;
+    let in_structure = |c: Option<f64>| c.is_some_and(|c| c >= st.from_m - 0.5 && c <= st.to_m + 0.5);
+    // The entrance: the first overhead echo of either scanner.
+    let first400 = survey
+        .lms400
+        .iter()
+        .filter(|s| in_structure(s.chainage_m))
+        .filter_map(|s| s.chainage_m)
+        .fold(f64::MAX, f64::min);
+    let entrance = st.from_m.min(first400);
+    let lanes = lay
+        .lanes
+        .iter()
+        .enumerate()
+        .map(|(i, &(left, right))| {
+            let best111 = survey.sections[st.first..=st.last]
+                .iter()
+                .filter_map(|s| {
+                    let (h, y, sp) = scan_minimum(&s.overhead, right, left, sigma111)?;
+                    Some(Candidate { h_m: h, y_m: y, chainage_m: s.chainage_m?, spacing_m: sp })
+                })
+                .min_by(|a, b| a.h_m.total_cmp(&b.h_m));
+            let mut cover = (f64::MAX, f64::MIN);
+            let best400 = survey
+                .lms400
+                .iter()
+                .filter(|s| in_structure(s.chainage_m))
+                .filter_map(|s| {
+                    for p in &s.overhead {
+                        cover = (cover.0.min(f64::from(p.y_m)), cover.1.max(f64::from(p.y_m)));
+                    }
+                    let (h, y, sp) = scan_minimum(&s.overhead, right, left, sigma400)?;
+                    Some(Candidate { h_m: h, y_m: y, chainage_m: s.chainage_m?, spacing_m: sp })
+                })
+                .min_by(|a, b| a.h_m.total_cmp(&b.h_m));
+            // The LMS400 wins where it sees; the LMS111 only where the LMS400 does not reach.
+            let (best, scanner) = match (best400, best111) {
+                (Some(a), Some(b)) => {
+                    let outside = b.y_m < cover.0 - 0.05 || b.y_m > cover.1 + 0.05;
+                    if outside && b.h_m < a.h_m {
+                        (b, Scanner::Lms111)
+                    } else {
+                        (a, Scanner::Lms400)
+                    }
+                }
+                (Some(a), None) => (a, Scanner::Lms400),
+                (None, Some(b)) => (b, Scanner::Lms111),
+                (None, None) => return None,
+            };
+            let errors = match scanner {
+                Scanner::Lms111 => &cal.lms111_errors,
+                Scanner::Lms400 => &cal.lms400_errors,
+            };
+            Some(LaneClearance {
+                lane: (i + 1) as u32,
+                min_clearance_m: best.h_m,
+                chainage_m: best.chainage_m - entrance,
+                offset_from_left_border_m: lay.offset_m(best.y_m),
+                vehicle_lane: i == lay.vehicle_lane,
+                uncertainty_m: uncertainty_m(errors, best.spacing_m),
+                scanner,
+                pass: required_m.map(|r| best.h_m >= r),
+            })
+        })
+        .collect::<Vec<_>>();
+    StructureClearance {
+        name,
+        kind: st.kind,
+        from_m: entrance,
+        length_m: st.to_m - entrance,
+        lane_count: lay.lanes.len(),
+        lanes: lanes.into_iter().flatten().collect(),
+    }
+}

@@ -1,0 +1,134 @@
+//! Overhead structures along the run: where the LMS111 sees something over the road, and
+//! what kind of structure it is.
+//!
+//! A cross-section is covered when at least [`MIN_POINTS`] echoes above
+//! [`crate::survey::MIN_OVERHEAD_M`] lie over the carriageway; covered sections closer than
+//! [`MAX_GAP_M`] form one structure. Kinds, from the thesis' description [thesis §4.5]:
+//! a tunnel is closed (walls on both sides) and long; an advanced protective barrier (APB)
+//! is a gantry only a few decimetres long; a steel bridge's overhead is not sealed (cross
+//! beams and girders leave sections without a return); a bridge is sealed overhead.
+
+use serde::Serialize;
+
+use crate::survey::Section;
+use roadscan::monitor::curbs::BoundaryKind;
+
+/// Echoes over the carriageway that make a section covered.
+pub const MIN_POINTS: usize = 3;
+/// Covered sections closer than this belong to one structure, m.
+pub const MAX_GAP_M: f64 = 4.0;
+/// Shorter structures are barriers (gantries), m.
+pub const MAX_BARRIER_LENGTH_M: f64 = 2.0;
+/// Longer closed structures are tunnels, m.
+pub const MIN_TUNNEL_LENGTH_M: f64 = 30.0;
+/// Below this share of covered sections a structure's overhead is open: a steel bridge.
+pub const MIN_SEALED_SHARE: f64 = 0.9;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Kind {
+    Tunnel,
+    Bridge,
+    SteelBridge,
+    Apb,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Tunnel => "tunnel",
+            Kind::Bridge => "bridge",
+            Kind::SteelBridge => "steel_bridge",
+            Kind::Apb => "apb",
+        }
+    }
+}
+
+/// One detected structure.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Structure {
+    pub kind: Kind,
+    /// Chainage of the first and last covered section, m.
+    pub from_m: f64,
+    pub to_m: f64,
+    /// Index range into the survey's sections.
+    pub first: usize,
+    pub last: usize,
+}
+
+/// Whether a section has overhead echoes over `[right_y, left_y]`.
+pub fn covered(s: &Section, right_y: f64, left_y: f64) -> bool {
+    s.overhead
+        .iter()
+        .filter(|p| (right_y..=left_y).contains(&f64::from(p.y_m)))
+        .count()
+        >= MIN_POINTS
+}
+
+/// Structures over the lateral span `[right_y, left_y]`.
+pub fn detect(sections: &[Section], right_y: f64, left_y: f64) -> Vec<Structure> {
+    let mut out: Vec<Structure> = Vec::new();
+    let mut cur: Option<(usize, usize)> = None;
+    let at = |i: usize| sections.get(i).and_then(|s| s.chainage_m);
+    for (i, s) in sections.iter().enumerate() {
+        if s.chainage_m.is_none() || !covered(s, right_y, left_y) {
+            continue;
+        }
+        cur = match cur {
+            Some((a, b)) if at(i).zip(at(b)).is_some_and(|(ci, cb)| ci - cb <= MAX_GAP_M) => Some((a, i)),
+            Some((a, b)) => {
+                out.extend(classify(sections, a, b, right_y, left_y));
+                Some((i, i))
+            }
+            None => Some((i, i)),
+        };
+    }
+    if let Some((a, b)) = cur {
+        out.extend(classify(sections, a, b, right_y, left_y));
+    }
+    out
+}
+
+fn classify(sections: &[Section], a: usize, b: usize, right_y: f64, left_y: f64) -> Option<Structure> {
+    let from_m = sections.get(a)?.chainage_m?;
+    let to_m = sections.get(b)?.chainage_m?;
+    let span = sections.get(a..=b)?;
+    let n = span.len() as f64;
+    let sealed = span.iter().filter(|s| covered(s, right_y, left_y)).count() as f64 / n;
+    let walled = span
+        .iter()
+        .filter(|s| {
+            let wall = |b: Option<roadscan::monitor::curbs::Boundary>| b.is_some_and(|b| b.kind == BoundaryKind::Wall);
+            wall(s.left) || wall(s.right) || side_walls(s)
+        })
+        .count() as f64
+        / n;
+    let length = to_m - from_m;
+    let kind = if length < MAX_BARRIER_LENGTH_M {
+        Kind::Apb
+    } else if length >= MIN_TUNNEL_LENGTH_M && walled > 0.5 && sealed >= MIN_SEALED_SHARE {
+        Kind::Tunnel
+    } else if sealed < MIN_SEALED_SHARE {
+        Kind::SteelBridge
+    } else {
+        Kind::Bridge
+    };
+    Some(Structure {
+        kind,
+        from_m,
+        to_m,
+        first: a,
+        last: b,
+    })
+}
+
+/// Walls on both sides: overhead-height echoes beside the road on the left and the right.
+fn side_walls(s: &Section) -> bool {
+    let tall = |left: bool| {
+        s.overhead.iter().any(|p| {
+            let y = f64::from(p.y_m);
+            (if left { y > 0.0 } else { y < 0.0 }) && p.h_m < 3.6
+        })
+    };
+    tall(true) && tall(false)
+}

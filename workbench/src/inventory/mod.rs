@@ -1,0 +1,3 @@
+//! Road inventory along the run: lanes, lines, curbs and surface markings.
+
+pub mod lanes;

@@ -1,0 +1,308 @@
+//! One pass over a run: every LMS111 scan through the road monitor, every LMS400 scan to the
+//! vehicle frame, chainage from the odometer; the per-scan results the analyses share.
+//!
+//! Heights are above the vehicle frame's `z = 0`: the road under the vehicle at the
+//! calibrated mounting height. The scan plane is perpendicular to the direction of travel,
+//! so for a vehicle sitting on the road this is the distance perpendicular to the road. The
+//! per-scan ground fit gives boundaries, lines and lanes; it is not the height reference,
+//! because beam divergence and the scanner's angle-dependent range error bias its level by
+//! centimetres at the grazing angles where the LMS111 sees the road.
+
+use std::path::Path;
+
+use roadscan::monitor::cartesian::{to_vehicle, vehicle_from_scanner, Mounting, PolarScan, ScanPoint};
+use roadscan::monitor::curbs::Boundary;
+use roadscan::monitor::ground::Ground;
+use roadscan::monitor::{Monitor, MonitorConfig, ScoredStripe};
+use roadscan::sensors::lms::lms400::LMS400_DISTANCE_SCALING_PER_M;
+use roadscan::sensors::odo::counter_line::ticks_between;
+use serde::{Deserialize, Serialize};
+
+use crate::run_input::{self, Input, InputSummary, RunInputError};
+
+/// Sensor errors from the datasheets, used for uncertainties.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ScannerErrors {
+    /// Bound of the systematic range error, mm.
+    pub systematic_mm: f64,
+    /// Statistical range error, 1σ, mm.
+    pub sigma_mm: f64,
+}
+
+/// Mounting and sensor constants of the vehicle; defaults are the thesis' integrated sensors
+/// frame (DESIGN.md "Mounting"): frame 2.3 m up, LMS111 and LMS400 648 mm apart and 33.5 mm
+/// apart in height, both looking up, the LMS111 left of the centre line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    pub lms111: Mounting,
+    pub lms400: Mounting,
+    /// Odometer ticks per metre.
+    pub ticks_per_m: f64,
+    /// LMS111: ±30 mm systematic, 12 mm statistical [LMS111 datasheet, thesis §3.7].
+    pub lms111_errors: ScannerErrors,
+    /// LMS400: ±4 mm systematic, 3 mm statistical [LMS400 datasheet, thesis §3.7].
+    pub lms400_errors: ScannerErrors,
+    /// Nominal lane width, m (Austroads: 3.5 m).
+    pub lane_width_m: f64,
+    /// Sealed shoulder between the left border and the first lane when no kerb is seen, m.
+    pub left_shoulder_m: f64,
+}
+
+/// Half the horizontal distance between the two scanners, m (DESIGN.md: 648 mm apart).
+const HALF_SCANNER_SPACING_M: f64 = 0.324;
+/// Frame height, m (DESIGN.md); the LMS400 sits 33.5 mm lower.
+const FRAME_HEIGHT_M: f64 = 2.3;
+const LMS400_DROP_M: f64 = 0.0335;
+
+impl Default for Calibration {
+    fn default() -> Self {
+        // Looking up with the device's 0° beam to the vehicle's right: in the vehicle frame
+        // (y left) the angles run clockwise from −y, i.e. mirrored and turned by 180°.
+        let up = |lateral_m, height_m| Mounting {
+            lateral_m,
+            height_m,
+            rotation_deg: 180.0,
+            mirrored: true,
+        };
+        Self {
+            lms111: up(HALF_SCANNER_SPACING_M, FRAME_HEIGHT_M),
+            lms400: up(-HALF_SCANNER_SPACING_M, FRAME_HEIGHT_M - LMS400_DROP_M),
+            ticks_per_m: 50.0,
+            lms111_errors: ScannerErrors {
+                systematic_mm: 30.0,
+                sigma_mm: 12.0,
+            },
+            lms400_errors: ScannerErrors {
+                systematic_mm: 4.0,
+                sigma_mm: 3.0,
+            },
+            lane_width_m: 3.5,
+            left_shoulder_m: 0.3,
+        }
+    }
+}
+
+/// Lowest height that counts as overhead structure, m (a 4.3 m truck clears with margin
+/// below; nothing on a road is posted lower than 3 m).
+pub const MIN_OVERHEAD_M: f64 = 3.0;
+
+/// An overhead echo in the vehicle frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OverheadPoint {
+    pub y_m: f32,
+    /// Height above the road, m.
+    pub h_m: f32,
+    /// Beam index in its scan (consecutive beams are neighbours).
+    pub beam: u16,
+}
+
+/// One LMS111 scan reduced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub t_ns: u64,
+    /// From the odometer, m; `None` before the first odometer line.
+    pub chainage_m: Option<f64>,
+    pub ground: Option<Ground>,
+    pub right: Option<Boundary>,
+    pub left: Option<Boundary>,
+    pub stripes: Vec<ScoredStripe>,
+    pub overhead: Vec<OverheadPoint>,
+}
+
+/// One LMS400 scan reduced (only scans with overhead echoes are kept).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section400 {
+    pub t_ns: u64,
+    pub chainage_m: Option<f64>,
+    pub overhead: Vec<OverheadPoint>,
+}
+
+/// The run, reduced.
+#[derive(Debug, Clone)]
+pub struct Survey {
+    pub calibration: Calibration,
+    pub sections: Vec<Section>,
+    pub lms400: Vec<Section400>,
+    /// `(t_ns, cumulative distance m)` from the odometer.
+    pub odometer: Vec<(u64, f64)>,
+    pub duration_s: f64,
+    pub input: InputSummary,
+}
+
+/// Builds a [`Survey`] from decoded inputs.
+pub struct Collector {
+    cal: Calibration,
+    monitor: Monitor,
+    sections: Vec<Section>,
+    lms400: Vec<Section400>,
+    odometer: Vec<(u64, f64)>,
+    last_ticks: Option<u32>,
+    distance_ticks: u64,
+    points: Vec<ScanPoint>,
+    ranges: Vec<f32>,
+    first_t_ns: Option<u64>,
+    last_t_ns: u64,
+}
+
+impl Collector {
+    pub fn new(cal: Calibration) -> Self {
+        let monitor = Monitor::new(MonitorConfig {
+            mounting: cal.lms111,
+            lanes: roadscan::monitor::lanes::LaneConfig {
+                lane_width_m: cal.lane_width_m,
+                ..Default::default()
+            },
+            ..MonitorConfig::default()
+        });
+        Self {
+            cal,
+            monitor,
+            sections: Vec::new(),
+            lms400: Vec::new(),
+            odometer: Vec::new(),
+            last_ticks: None,
+            distance_ticks: 0,
+            points: Vec::new(),
+            ranges: Vec::new(),
+            first_t_ns: None,
+            last_t_ns: 0,
+        }
+    }
+
+    pub fn push(&mut self, input: &Input<'_>) {
+        let t = match input {
+            Input::Lms111 { t_ns, .. }
+            | Input::Lms400 { t_ns, .. }
+            | Input::Odometer { t_ns, .. }
+            | Input::Imu { t_ns, .. }
+            | Input::Event { t_ns, .. } => *t_ns,
+        };
+        self.first_t_ns.get_or_insert(t);
+        self.last_t_ns = self.last_t_ns.max(t);
+        match input {
+            Input::Lms111 { t_ns, scan } => {
+                let Ok(cs) = self.monitor.process_scan_data(scan) else {
+                    return;
+                };
+                let overhead = cs
+                    .points
+                    .iter()
+                    .filter(|p| p.z_m > MIN_OVERHEAD_M && p.direction_deg < 180.0)
+                    .map(|p| OverheadPoint {
+                        y_m: p.y_m as f32,
+                        h_m: p.z_m as f32,
+                        beam: p.index as u16,
+                    })
+                    .collect();
+                self.sections.push(Section {
+                    t_ns: *t_ns,
+                    chainage_m: None,
+                    ground: cs.ground,
+                    right: cs.right,
+                    left: cs.left,
+                    stripes: cs.stripes.clone(),
+                    overhead,
+                });
+            }
+            Input::Lms400 { t_ns, scan } => {
+                self.ranges.clear();
+                let scale = f64::from(scan.distance_scaling) / LMS400_DISTANCE_SCALING_PER_M;
+                self.ranges
+                    .extend(scan.distances.iter().map(|&d| (f64::from(d) * scale) as f32));
+                let polar = PolarScan {
+                    start_angle_deg: f64::from(scan.start_angle_1e4deg) / 1e4,
+                    step_deg: f64::from(scan.angular_step_1e4deg) / 1e4,
+                    ranges_m: &self.ranges,
+                    remission: &[],
+                };
+                to_vehicle(&polar, &vehicle_from_scanner(&self.cal.lms400), &mut self.points);
+                let overhead: Vec<OverheadPoint> = self
+                    .points
+                    .iter()
+                    .filter(|p| p.z_m > MIN_OVERHEAD_M)
+                    .map(|p| OverheadPoint {
+                        y_m: p.y_m as f32,
+                        h_m: p.z_m as f32,
+                        beam: p.index as u16,
+                    })
+                    .collect();
+                if !overhead.is_empty() {
+                    self.lms400.push(Section400 {
+                        t_ns: *t_ns,
+                        chainage_m: None,
+                        overhead,
+                    });
+                }
+            }
+            Input::Odometer { t_ns, ticks } => {
+                if let Some(prev) = self.last_ticks {
+                    self.distance_ticks += u64::from(ticks_between(prev, *ticks));
+                }
+                self.last_ticks = Some(*ticks);
+                self.odometer
+                    .push((*t_ns, self.distance_ticks as f64 / self.cal.ticks_per_m));
+            }
+            Input::Imu { .. } | Input::Event { .. } => {}
+        }
+    }
+
+    pub fn finish(mut self, input: InputSummary) -> Survey {
+        for s in &mut self.sections {
+            s.chainage_m = chainage_at(&self.odometer, s.t_ns);
+        }
+        for s in &mut self.lms400 {
+            s.chainage_m = chainage_at(&self.odometer, s.t_ns);
+        }
+        let duration_s = (self.last_t_ns - self.first_t_ns.unwrap_or(self.last_t_ns)) as f64 * 1e-9;
+        Survey {
+            calibration: self.cal,
+            sections: self.sections,
+            lms400: self.lms400,
+            odometer: self.odometer,
+            duration_s,
+            input,
+        }
+    }
+}
+
+/// Chainage at `t_ns`, linear between odometer lines; `None` outside them.
+pub fn chainage_at(odo: &[(u64, f64)], t_ns: u64) -> Option<f64> {
+    let k = odo.partition_point(|&(t, _)| t <= t_ns);
+    let (a, b) = (odo.get(k.checked_sub(1)?)?, odo.get(k).or(odo.last())?);
+    if b.0 == a.0 {
+        return Some(a.1);
+    }
+    let f = (t_ns.saturating_sub(a.0)) as f64 / (b.0 - a.0) as f64;
+    Some(a.1 + f.min(1.0) * (b.1 - a.1))
+}
+
+/// Reads and reduces the run at `path`.
+pub fn collect(path: &Path, cal: Calibration) -> Result<Survey, RunInputError> {
+    let mut c = Collector::new(cal);
+    let summary = run_input::read(path, |input| c.push(&input))?;
+    Ok(c.finish(summary))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chainage_interpolates_between_odometer_lines() {
+        let odo = [(1_000, 0.0), (2_000, 1.0), (3_000, 3.0)];
+        assert_eq!(chainage_at(&odo, 500), None);
+        assert_eq!(chainage_at(&odo, 1_500), Some(0.5));
+        assert_eq!(chainage_at(&odo, 2_500), Some(2.0));
+        assert_eq!(chainage_at(&odo, 9_000), Some(3.0));
+    }
+
+    #[test]
+    fn the_default_mount_sees_straight_up_at_device_90() {
+        let t = vehicle_from_scanner(&Calibration::default().lms111);
+        assert!((t.beam_direction_deg(90.0) - 90.0).abs() < 1e-9);
+        // Device 0° points to the vehicle's right (−y).
+        assert!((t.beam_direction_deg(0.0) - 180.0).abs() < 1e-9);
+        let (y, z) = t.apply(1.0, 0.0);
+        assert!((y - (HALF_SCANNER_SPACING_M - 1.0)).abs() < 1e-9 && (z - FRAME_HEIGHT_M).abs() < 1e-9);
+    }
+}
