@@ -5,9 +5,11 @@ mod demo;
 mod info;
 mod lms;
 mod lms_json;
+mod record;
 mod recover;
 mod sim;
 mod sim_scene;
+mod status;
 
 use std::process::ExitCode;
 
@@ -37,6 +39,14 @@ pub enum Command {
     Demo(demo::Args),
     /// Decode a capture (raw sensor→host bytes or a pcapng) into JSON lines.
     Decode(decode::Args),
+    /// Record a survey run (the acquisition daemon): sensors of the survey file into one MCAP run.
+    Record(record::Args),
+    /// Status of the running recorder (over its control socket).
+    Status(status::StatusArgs),
+    /// Stop the running recorder cleanly.
+    Stop(status::StopArgs),
+    /// Add an operator mark (event) to the run being recorded.
+    Event(status::EventArgs),
     /// Rewrite a run cut short (kill -9, power cut) into RUN.recovered.mcap beside it.
     Recover(recover::Args),
     /// Summarise a run: duration, per-sensor counts and rates, losses, gaps, events, alignment.
@@ -66,6 +76,10 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Decode(args) => decode::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Recover(args) => recover::run(args),
+        Command::Record(args) => record::run(args, cli.verbose),
+        Command::Status(args) => status::status(args),
+        Command::Stop(args) => status::stop(args),
+        Command::Event(args) => status::event(args),
         Command::Info(args) => info::run(args),
     }
 }
