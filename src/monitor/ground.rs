@@ -29,6 +29,9 @@ pub struct GroundConfig {
     pub max_defect_width_m: f64,
     /// Fewer ground inliers than this: no ground in this scan.
     pub min_inliers: u32,
+    /// Steepest road line accepted, degrees from the vehicle's horizontal: crossfall up to
+    /// 8 % (Austroads superelevation limit ≈ 4.6°) plus body roll; walls are not roads.
+    pub max_tilt_deg: f64,
     /// Seed of the sampler; each scan restarts from it, so results do not depend on history.
     pub seed: u64,
 }
@@ -42,6 +45,7 @@ impl Default for GroundConfig {
             max_lateral_m: 14.0,
             max_defect_width_m: 0.6,
             min_inliers: 12,
+            max_tilt_deg: 10.0,
             seed: 0x5EED_0F_6A0D,
         }
     }
@@ -239,11 +243,15 @@ pub fn fit_ground(
     // 1–3: sample two points, fit, count, keep the model with most inliers.
     let mut rng = SplitMix64::new(cfg.seed);
     let mut best: Option<(u32, Line2)> = None;
+    let min_nz = cfg.max_tilt_deg.to_radians().cos();
     for _ in 0..cfg.iterations {
         let (a, b) = (rng.below(n), rng.below(n));
         let Some(line) = Line2::through(pt(a), pt(b)) else {
             continue;
         };
+        if line.nz < min_nz {
+            continue;
+        }
         let count = (0..n)
             .filter(|&i| {
                 let (y, z) = pt(i);

@@ -111,3 +111,16 @@ fn the_sampler_is_deterministic_and_uniform_enough() {
     }
     assert!(hist.iter().all(|&h| (900..1100).contains(&h)), "{hist:?}");
 }
+
+#[test]
+fn a_wall_with_more_points_than_the_road_is_not_the_ground() {
+    // Tunnel seen from beside a wall: the wall 0.6 m away fills the lower beams.
+    let segs = vec![
+        seg((-0.6, 6.0), (-0.6, 0.0), 0.4),
+        seg((-0.6, 0.0), (4.0, 0.0), 0.08),
+    ];
+    let pts = points(&segs, 0.012, 8);
+    let mut s = GroundScratch::default();
+    let g = fit_ground(&pts, &cfg(), 0.0, &mut s).unwrap();
+    assert!(g.line.gradient().unwrap().abs() < 0.01, "{g:?}");
+}

@@ -37,3 +37,17 @@ fn every_scene_with_structures_matches_its_truth() {
     println!("{}", report.join("\n"));
     panic!("report");
 }
+
+#[test]
+fn dbg_layout() {
+    let (survey, _) = common::emulate(&common::scenes_dir().join("moore-park-tunnel.toml"), 1.0, 1);
+    for from in [50.0, 120.0, 200.0, 400.0] {
+        let near: Vec<_> = survey.sections.iter().filter(|s| s.chainage_m.is_some_and(|c| c > from && c < from + 20.0)).collect();
+        let lay = roadscan_workbench::inventory::lanes::layout(&near, 3.5, 0.3);
+        println!("{from}: {lay:?}");
+        for s in near.iter().step_by(10) {
+            println!("  g {:?} r {:?} l {:?} stripes {:?}", s.ground.map(|g| (g.right_y_m, g.left_y_m)), s.right.map(|b| (b.kind, b.y_m)), s.left.map(|b| (b.kind, b.y_m)), s.stripes.iter().map(|x| (x.stripe.centre_y_m(), x.contrast)).collect::<Vec<_>>());
+        }
+    }
+    panic!();
+}

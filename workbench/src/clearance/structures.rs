@@ -23,6 +23,9 @@ pub const MAX_BARRIER_LENGTH_M: f64 = 2.0;
 pub const MIN_TUNNEL_LENGTH_M: f64 = 30.0;
 /// Below this share of covered sections a structure's overhead is open: a steel bridge.
 pub const MIN_SEALED_SHARE: f64 = 0.9;
+/// A steel bridge's cross beams hang well below its deck and girders: the lowest overhead
+/// echo per section varies along the road by more than this (10th to 90th percentile), m.
+pub const MIN_STEEL_SPREAD_M: f64 = 0.3;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -104,11 +107,24 @@ fn classify(sections: &[Section], a: usize, b: usize, right_y: f64, left_y: f64)
         .count() as f64
         / n;
     let length = to_m - from_m;
+    let mut lows: Vec<f64> = span
+        .iter()
+        .filter_map(|s| {
+            s.overhead
+                .iter()
+                .filter(|p| (right_y..=left_y).contains(&f64::from(p.y_m)))
+                .map(|p| f64::from(p.h_m))
+                .reduce(f64::min)
+        })
+        .collect();
+    lows.sort_by(f64::total_cmp);
+    let pct = |q: f64| lows.get(((lows.len() as f64 - 1.0) * q).round() as usize).copied();
+    let spread = pct(0.9).zip(pct(0.1)).map_or(0.0, |(hi, lo)| hi - lo);
     let kind = if length < MAX_BARRIER_LENGTH_M {
         Kind::Apb
     } else if length >= MIN_TUNNEL_LENGTH_M && walled > 0.5 && sealed >= MIN_SEALED_SHARE {
         Kind::Tunnel
-    } else if sealed < MIN_SEALED_SHARE {
+    } else if sealed < MIN_SEALED_SHARE || spread > MIN_STEEL_SPREAD_M {
         Kind::SteelBridge
     } else {
         Kind::Bridge
