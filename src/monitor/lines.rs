@@ -41,7 +41,8 @@ pub struct Stripe {
     pub points: u32,
     /// Mean remission of those beams.
     pub mean_remission: f32,
-    /// Remission of the road around it (median of the scan's road beams).
+    /// Remission of the road right beside it (mean of the two neighbouring beams, which
+    /// see the road at nearly the same incidence).
     pub background_remission: f32,
     /// Mean lateral spacing of beams at the stripe, m: the width is uncertain by about this.
     pub spacing_m: f64,
@@ -58,25 +59,15 @@ impl Stripe {
 }
 
 /// Steps 1.1–1.3 over the road beams `road` (indices into `points`, lateral order). The
-/// candidates are appended to `out` (cleared first); `scratch` holds the median buffer.
-pub fn find_stripes(
-    points: &[ScanPoint],
-    road: &[u32],
-    cfg: &LineConfig,
-    scratch: &mut Vec<f32>,
-    out: &mut Vec<Stripe>,
-) {
+/// candidates are appended to `out` (cleared first).
+pub fn find_stripes(points: &[ScanPoint], road: &[u32], cfg: &LineConfig, out: &mut Vec<Stripe>) {
     out.clear();
     if road.len() < 3 {
         return;
     }
-    scratch.clear();
-    scratch.extend(road.iter().map(|&i| points[i as usize].remission));
-    if scratch.iter().any(|r| r.is_nan()) {
+    if road.iter().any(|&i| points[i as usize].remission.is_nan()) {
         return;
     }
-    let mid = scratch.len() / 2;
-    let background = *scratch.select_nth_unstable_by(mid, f32::total_cmp).1;
     let p = |k: usize| &points[road[k] as usize];
     let mut k = 1;
     while k < road.len() {
@@ -105,7 +96,7 @@ pub fn find_stripes(
                 left_y_m,
                 points: n as u32,
                 mean_remission: sum / n as f32,
-                background_remission: background,
+                background_remission: 0.5 * (p(rise - 1).remission + p(j + 1).remission),
                 spacing_m: (p(j + 1).y_m - p(rise - 1).y_m) / (n + 1) as f64,
             });
         }
@@ -143,7 +134,7 @@ mod tests {
             })
             .collect();
         let mut out = Vec::new();
-        find_stripes(&pts, &road, &LineConfig::default(), &mut Vec::new(), &mut out);
+        find_stripes(&pts, &road, &LineConfig::default(), &mut out);
         out
     }
 
@@ -176,7 +167,7 @@ mod tests {
         }
         let road: Vec<u32> = (0..pts.len() as u32).collect();
         let mut out = vec![];
-        find_stripes(&pts, &road, &LineConfig::default(), &mut Vec::new(), &mut out);
+        find_stripes(&pts, &road, &LineConfig::default(), &mut out);
         assert!(out.is_empty());
     }
 }

@@ -134,7 +134,6 @@ pub struct Monitor {
     vehicle_from_scanner: Transform2,
     scratch: GroundScratch,
     road: Vec<u32>,
-    medians: Vec<f32>,
     spot_scratch: Vec<f64>,
     raw_stripes: Vec<Stripe>,
     ranges: Vec<f32>,
@@ -157,7 +156,6 @@ impl Monitor {
             cfg,
             scratch: GroundScratch::default(),
             road: Vec::new(),
-            medians: Vec::new(),
             spot_scratch: Vec::new(),
             raw_stripes: Vec::new(),
             ranges: Vec::new(),
@@ -271,13 +269,7 @@ impl Monitor {
                 self.road.push(i);
             }
         }
-        find_stripes(
-            &out.points,
-            &self.road,
-            &cfg.lines,
-            &mut self.medians,
-            &mut self.raw_stripes,
-        );
+        find_stripes(&out.points, &self.road, &cfg.lines, &mut self.raw_stripes);
         let edges = [
             out.right.map_or(g.right_y_m, |b| b.y_m),
             out.left.map_or(g.left_y_m, |b| b.y_m),

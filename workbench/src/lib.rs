@@ -9,5 +9,6 @@ pub mod clearance;
 pub mod inventory;
 pub mod run_input;
 pub mod survey;
+pub mod table;
 
 pub use roadscan::{iri, profile};

@@ -1,6 +1,8 @@
 //! Verbs of `roadscan-workbench`; each built verb lives in its own file.
 
+mod clearance;
 mod iri;
+mod road;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -30,9 +32,9 @@ pub enum Command {
     /// Process a run: navigation, georeferenced scans, every analysis.
     Process(Planned),
     /// Per-lane vertical clearance of tunnels and bridges in a run.
-    Clearance(Planned),
+    Clearance(clearance::Args),
     /// Road inventory of a run: lines, lanes, curbs, markings.
-    Road(Planned),
+    Road(road::Args),
     /// Visual-odometry trajectory (PURSAC) of a run's camera images.
     Vo(Planned),
     /// PDF survey report of a processed run.
@@ -72,8 +74,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let verb = match cli.command {
         Command::Iri(args) => return iri::run(args),
         Command::Process(_) => "process",
-        Command::Clearance(_) => "clearance",
-        Command::Road(_) => "road",
+        Command::Clearance(args) => return clearance::run(args),
+        Command::Road(args) => return road::run(args),
         Command::Vo(_) => "vo",
         Command::Report(_) => "report",
         Command::Batch(_) => "batch",

@@ -1,0 +1,94 @@
+//! Result tables as polars DataFrames, with the unit in every column name, written as CSV or
+//! Parquet on request.
+
+use std::fs::File;
+use std::path::Path;
+
+use anyhow::Context;
+use polars::prelude::*;
+
+use crate::clearance::StructureClearance;
+use crate::inventory::Inventory;
+
+/// One row per structure and lane.
+pub fn clearance_frame(structures: &[StructureClearance]) -> PolarsResult<DataFrame> {
+    let rows: Vec<_> = structures
+        .iter()
+        .flat_map(|s| s.lanes.iter().map(move |l| (s, l)))
+        .collect();
+    df!(
+        "structure" => rows.iter().map(|(s, _)| s.name.clone()).collect::<Vec<_>>(),
+        "kind" => rows.iter().map(|(s, _)| s.kind.name()).collect::<Vec<_>>(),
+        "lane" => rows.iter().map(|(_, l)| l.lane).collect::<Vec<_>>(),
+        "min_clearance_m" => rows.iter().map(|(_, l)| l.min_clearance_m).collect::<Vec<_>>(),
+        "chainage_m" => rows.iter().map(|(_, l)| l.chainage_m).collect::<Vec<_>>(),
+        "offset_from_left_border_m" => rows.iter().map(|(_, l)| l.offset_from_left_border_m).collect::<Vec<_>>(),
+        "scanner" => rows.iter().map(|(_, l)| l.scanner.name()).collect::<Vec<_>>(),
+        "uncertainty_m" => rows.iter().map(|(_, l)| l.uncertainty_m).collect::<Vec<_>>(),
+        "vehicle_lane" => rows.iter().map(|(_, l)| l.vehicle_lane).collect::<Vec<_>>(),
+        "pass" => rows.iter().map(|(_, l)| l.pass).collect::<Vec<_>>(),
+    )
+}
+
+/// The inventory's tables: (name, frame).
+pub fn inventory_frames(inv: &Inventory) -> PolarsResult<Vec<(&'static str, DataFrame)>> {
+    let lanes = df!(
+        "from_m" => inv.lanes.iter().map(|l| l.from_m).collect::<Vec<_>>(),
+        "to_m" => inv.lanes.iter().map(|l| l.to_m).collect::<Vec<_>>(),
+        "lane_count" => inv.lanes.iter().map(|l| l.lane_count as u32).collect::<Vec<_>>(),
+        "lane_widths_m" => inv.lanes.iter().map(|l| l.widths_m.iter().map(|w| format!("{w:.2}")).collect::<Vec<_>>().join(" ")).collect::<Vec<_>>(),
+        "vehicle_lane" => inv.lanes.iter().map(|l| l.vehicle_lane as u32).collect::<Vec<_>>(),
+    )?;
+    let lines = df!(
+        "from_m" => inv.lines.iter().map(|l| l.from_m).collect::<Vec<_>>(),
+        "to_m" => inv.lines.iter().map(|l| l.to_m).collect::<Vec<_>>(),
+        "offset_from_left_border_m" => inv.lines.iter().map(|l| l.offset_m).collect::<Vec<_>>(),
+        "type" => inv.lines.iter().map(|l| l.style.name()).collect::<Vec<_>>(),
+        "continuity" => inv.lines.iter().map(|l| l.continuity).collect::<Vec<_>>(),
+        "mean_remission" => inv.lines.iter().map(|l| l.mean_remission).collect::<Vec<_>>(),
+        "fade_index" => inv.lines.iter().map(|l| l.fade).collect::<Vec<_>>(),
+    )?;
+    let curbs = df!(
+        "from_m" => inv.curbs.iter().map(|c| c.from_m).collect::<Vec<_>>(),
+        "to_m" => inv.curbs.iter().map(|c| c.to_m).collect::<Vec<_>>(),
+        "side" => inv.curbs.iter().map(|c| c.side).collect::<Vec<_>>(),
+        "kind" => inv.curbs.iter().map(|c| c.kind).collect::<Vec<_>>(),
+        "offset_from_left_border_m" => inv.curbs.iter().map(|c| c.offset_m).collect::<Vec<_>>(),
+        "height_m" => inv.curbs.iter().map(|c| c.height_m).collect::<Vec<_>>(),
+    )?;
+    let markings = df!(
+        "from_m" => inv.markings.iter().map(|m| m.from_m).collect::<Vec<_>>(),
+        "to_m" => inv.markings.iter().map(|m| m.to_m).collect::<Vec<_>>(),
+        "offset_from_m" => inv.markings.iter().map(|m| m.offset_from_m).collect::<Vec<_>>(),
+        "offset_to_m" => inv.markings.iter().map(|m| m.offset_to_m).collect::<Vec<_>>(),
+        "mean_remission" => inv.markings.iter().map(|m| m.mean_remission).collect::<Vec<_>>(),
+        "fade_index" => inv.markings.iter().map(|m| m.fade).collect::<Vec<_>>(),
+        "below_threshold" => inv.markings.iter().map(|m| m.below_threshold).collect::<Vec<_>>(),
+    )?;
+    Ok(vec![("lanes", lanes), ("lines", lines), ("curbs", curbs), ("markings", markings)])
+}
+
+/// Writes `df` as CSV (header row) to `path`.
+pub fn write_csv(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
+    let mut f = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    CsvWriter::new(&mut f)
+        .include_header(true)
+        .finish(df)
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+}
+
+/// Writes `df` as Parquet to `path`.
+pub fn write_parquet(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
+    let f = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    ParquetWriter::new(f)
+        .finish(df)
+        .map(|_| ())
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+}
+
+/// `path` with `-name` inserted before its extension (one file per inventory table).
+pub fn with_suffix(path: &Path, name: &str) -> std::path::PathBuf {
+    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let ext = path.extension().map_or_else(String::new, |e| format!(".{}", e.to_string_lossy()));
+    path.with_file_name(format!("{stem}-{name}{ext}"))
+}
