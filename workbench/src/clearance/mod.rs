@@ -10,6 +10,7 @@
 //! Noise: a lane's value in one scan is the lowest mean of [`WINDOW`] neighbouring beams, not
 //! the lowest beam, so that the minimum over thousands of scans is not the noise's tail.
 
+pub mod refine;
 pub mod structures;
 
 use serde::Serialize;
@@ -20,6 +21,9 @@ use structures::Structure;
 
 /// Beams averaged for one height, per scanner.
 pub const WINDOW: usize = 5;
+/// Minima closer than this are equal (about the refined estimate's noise), m.
+const TIE_LMS111_M: f64 = 0.004;
+const TIE_LMS400_M: f64 = 0.001;
 /// Lateral search beyond the lanes for structure detection, m.
 const DETECT_MARGIN_M: f64 = 0.0;
 /// Sections before and after a structure used for its lane layout, m.
@@ -108,6 +112,73 @@ fn scan_minimum(pts: &[OverheadPoint], right_y: f64, left_y: f64, sigma_m: f64) 
     best
 }
 
+/// Candidate sections closer than this along the road are one location, m.
+const CLUSTER_GAP_M: f64 = 1.0;
+
+/// A lane's minimum over `scans` (`(chainage, echoes)`), located by the lowest window and
+/// measured by [`refine::refine`]. Equal minima (within `tie_m`, e.g. identical cross beams)
+/// resolve to the first along the road, as a surveyor reading from the entrance would.
+fn lane_minimum(
+    scans: &[(f64, &[OverheadPoint])],
+    right_y: f64,
+    left_y: f64,
+    sigma_m: f64,
+    tie_m: f64,
+    refined: bool,
+) -> Option<Candidate> {
+    let per_scan: Vec<Candidate> = scans
+        .iter()
+        .filter_map(|&(s, pts)| {
+            let (h, y, sp) = scan_minimum(pts, right_y, left_y, sigma_m)?;
+            Some(Candidate { h_m: h, y_m: y, chainage_m: s, spacing_m: sp })
+        })
+        .collect();
+    let h0 = per_scan.iter().map(|c| c.h_m).fold(f64::MAX, f64::min);
+    let near_min = 3.0 * sigma_m / (WINDOW as f64).sqrt();
+    let mut clusters: Vec<Candidate> = Vec::new();
+    let mut last_s = f64::MIN;
+    for c in per_scan.iter().filter(|c| c.h_m <= h0 + near_min) {
+        match clusters.last_mut() {
+            Some(b) if c.chainage_m - last_s <= CLUSTER_GAP_M => {
+                if c.h_m < b.h_m {
+                    *b = *c;
+                }
+            }
+            _ => clusters.push(*c),
+        }
+        last_s = c.chainage_m;
+    }
+    let refined: Vec<Candidate> = clusters
+        .iter()
+        .map(|c| {
+            let echoes: Vec<refine::Echo> = scans
+                .iter()
+                .filter(|(s, _)| (s - c.chainage_m).abs() <= refine::HALF_S_M)
+                .flat_map(|&(s, pts)| {
+                    pts.iter().filter_map(move |p| {
+                        let (y, h) = (f64::from(p.y_m), f64::from(p.h_m));
+                        ((y - c.y_m).abs() <= refine::HALF_Y_M
+                            && (right_y..=left_y).contains(&y)
+                            && h <= c.h_m + refine::MAX_ABOVE_M)
+                            .then_some(refine::Echo { s_m: s, y_m: y, h_m: h })
+                    })
+                })
+                .collect();
+            if !refined {
+                return *c;
+            }
+            match refine::refine(&echoes, c.chainage_m, c.y_m, right_y, left_y) {
+                Some((h, s, y)) if (h - c.h_m).abs() < refine::MAX_ABOVE_M => {
+                    Candidate { h_m: h, y_m: y, chainage_m: s, ..*c }
+                }
+                _ => *c,
+            }
+        })
+        .collect();
+    let best = refined.iter().map(|c| c.h_m).fold(f64::MAX, f64::min);
+    refined.into_iter().find(|c| c.h_m <= best + tie_m)
+}
+
 /// Datasheet-based uncertainty of a window mean, m: the systematic bound as a uniform
 /// distribution, the statistical error over the window, and the lateral spacing of beams
 /// (a feature narrower than the spacing can be missed by up to the local slope × spacing).
@@ -167,26 +238,24 @@ fn structure_clearance(survey: &Survey, st: &Structure, name: String, required_m
         .iter()
         .enumerate()
         .map(|(i, &(left, right))| {
-            let best111 = survey.sections[st.first..=st.last]
+            let scans111: Vec<(f64, &[OverheadPoint])> = survey.sections[st.first..=st.last]
                 .iter()
-                .filter_map(|s| {
-                    let (h, y, sp) = scan_minimum(&s.overhead, right, left, sigma111)?;
-                    Some(Candidate { h_m: h, y_m: y, chainage_m: s.chainage_m?, spacing_m: sp })
-                })
-                .min_by(|a, b| a.h_m.total_cmp(&b.h_m));
-            let mut cover = (f64::MAX, f64::MIN);
-            let best400 = survey
+                .filter_map(|s| Some((s.chainage_m?, s.overhead.as_slice())))
+                .collect();
+            let scans400: Vec<(f64, &[OverheadPoint])> = survey
                 .lms400
                 .iter()
                 .filter(|s| in_structure(s.chainage_m))
-                .filter_map(|s| {
-                    for p in &s.overhead {
-                        cover = (cover.0.min(f64::from(p.y_m)), cover.1.max(f64::from(p.y_m)));
-                    }
-                    let (h, y, sp) = scan_minimum(&s.overhead, right, left, sigma400)?;
-                    Some(Candidate { h_m: h, y_m: y, chainage_m: s.chainage_m?, spacing_m: sp })
-                })
-                .min_by(|a, b| a.h_m.total_cmp(&b.h_m));
+                .filter_map(|s| Some((s.chainage_m?, s.overhead.as_slice())))
+                .collect();
+            let mut cover = (f64::MAX, f64::MIN);
+            for p in scans400.iter().flat_map(|(_, pts)| pts.iter()) {
+                cover = (cover.0.min(f64::from(p.y_m)), cover.1.max(f64::from(p.y_m)));
+            }
+            // The LMS400's window means are already precise (3 mm σ, 1 cm spacing); the
+            // LMS111's need the second stage.
+            let best111 = lane_minimum(&scans111, right, left, sigma111, TIE_LMS111_M, true);
+            let best400 = lane_minimum(&scans400, right, left, sigma400, TIE_LMS400_M, false);
             // The LMS400 wins where it sees; the LMS111 only where the LMS400 does not reach.
             let (best, scanner) = match (best400, best111) {
                 (Some(a), Some(b)) => {

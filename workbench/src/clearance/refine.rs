@@ -1,0 +1,152 @@
+//! Second stage of a lane's minimum: once the lowest window has located it, its height is
+//! re-estimated from every echo around it — neighbouring cross-sections and beams — by a
+//! least-squares quadratic surface `h(s, y)`, and the surface's lowest point inside the lane
+//! is taken. The located window alone is the lowest of thousands of noisy means and so sits
+//! about 3σ low; the fitted surface uses ~100 echoes and is not selected for being low.
+
+/// One echo in chainage × lateral × height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Echo {
+    pub s_m: f64,
+    pub y_m: f64,
+    pub h_m: f64,
+}
+
+/// Neighbourhood of the located minimum: along the road, m, and across, m.
+pub const HALF_S_M: f64 = 0.5;
+pub const HALF_Y_M: f64 = 0.3;
+/// Echoes higher than the located minimum by more than this are another surface (the deck
+/// above a pole, the soffit beside a beam), m.
+pub const MAX_ABOVE_M: f64 = 0.06;
+
+/// Solves the normal equations `a x = b` (n ≤ 6) by Gaussian elimination with pivoting.
+fn solve(mut a: [[f64; 6]; 6], mut b: [f64; 6], n: usize) -> Option<[f64; 6]> {
+    for c in 0..n {
+        let p = (c..n).max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))?;
+        if a[p][c].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(c, p);
+        b.swap(c, p);
+        for r in c + 1..n {
+            let f = a[r][c] / a[c][c];
+            for k in c..n {
+                a[r][k] -= f * a[c][k];
+            }
+            b[r] -= f * b[c];
+        }
+    }
+    let mut x = [0.0; 6];
+    for c in (0..n).rev() {
+        let s: f64 = (c + 1..n).map(|k| a[c][k] * x[k]).sum();
+        x[c] = (b[c] - s) / a[c][c];
+    }
+    Some(x)
+}
+
+/// The lowest point of the quadratic fitted to `echoes` around `(s0, y0)` inside the lane
+/// `[right_y, left_y]`: `(h, s, y)`. Terms are dropped where the data do not span them
+/// (a pole seen by one cross-section has no along-road extent).
+pub fn refine(echoes: &[Echo], s0: f64, y0: f64, right_y: f64, left_y: f64) -> Option<(f64, f64, f64)> {
+    let n = echoes.len();
+    if n < 6 {
+        return None;
+    }
+    let (smin, smax) = echoes.iter().fold((f64::MAX, f64::MIN), |a, e| (a.0.min(e.s_m), a.1.max(e.s_m)));
+    let (ymin, ymax) = echoes.iter().fold((f64::MAX, f64::MIN), |a, e| (a.0.min(e.y_m), a.1.max(e.y_m)));
+    let distinct_s = {
+        let mut v: Vec<i64> = echoes.iter().map(|e| (e.s_m * 1000.0).round() as i64).collect();
+        v.sort_unstable();
+        v.dedup();
+        v.len()
+    };
+    // Columns: 1, dy, dy², ds, ds², dy·ds — as far as the data carry them.
+    let use_dy = ymax - ymin > 0.05;
+    let use_dy2 = ymax - ymin > 0.15 && n >= 12;
+    let use_ds = distinct_s >= 2;
+    let use_ds2 = distinct_s >= 3;
+    let use_dyds = false;
+    let row = |e: &Echo| {
+        let (dy, ds) = (e.y_m - y0, e.s_m - s0);
+        let mut r = [0.0; 6];
+        let mut k = 0;
+        let mut put = |on: bool, v: f64| {
+            if on {
+                r[k] = v;
+                k += 1;
+            }
+        };
+        put(true, 1.0);
+        put(use_dy, dy);
+        put(use_dy2, dy * dy);
+        put(use_ds, ds);
+        put(use_ds2, ds * ds);
+        put(use_dyds, dy * ds);
+        (r, k)
+    };
+    let m = row(&echoes[0]).1;
+    let mut ata = [[0.0; 6]; 6];
+    let mut atb = [0.0; 6];
+    for e in echoes {
+        let (r, _) = row(e);
+        for i in 0..m {
+            for j in 0..m {
+                ata[i][j] += r[i] * r[j];
+            }
+            atb[i] += r[i] * e.h_m;
+        }
+    }
+    let x = solve(ata, atb, m)?;
+    let eval = |s: f64, y: f64| {
+        let (r, _) = row(&Echo { s_m: s, y_m: y, h_m: 0.0 });
+        (0..m).map(|i| r[i] * x[i]).sum::<f64>()
+    };
+    // The lowest point over the lane's part of the neighbourhood across the road, and its
+    // middle half along it (extrapolating a curved fit to its corners would invent minima).
+    let (y_lo, y_hi) = (ymin.max(right_y), ymax.min(left_y));
+    if y_lo > y_hi {
+        return None;
+    }
+    let (s_lo, s_hi) = ((s0 - HALF_S_M / 2.0).max(smin), (s0 + HALF_S_M / 2.0).min(smax));
+    let mut best: Option<(f64, f64, f64)> = None;
+    const STEPS: usize = 10;
+    for i in 0..=STEPS {
+        let s = s_lo + (s_hi - s_lo) * i as f64 / STEPS as f64;
+        for j in 0..=STEPS {
+            let y = y_lo + (y_hi - y_lo) * j as f64 / STEPS as f64;
+            let h = eval(s, y);
+            if best.is_none_or(|b| h < b.0) {
+                best = Some((h, s, y));
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dome_and_a_slope_are_found_at_their_lowest_point() {
+        // h = 4.5 + 0.05·(s−1)² + 0.2·(y−0.3)², sampled on a grid.
+        let mut echoes = Vec::new();
+        for i in 0..9 {
+            for j in 0..11 {
+                let (s, y) = (0.3 + 0.175 * f64::from(i), 0.05 + 0.05 * f64::from(j));
+                echoes.push(Echo { s_m: s, y_m: y, h_m: 4.5 + 0.05 * (s - 1.0).powi(2) + 0.2 * (y - 0.3).powi(2) });
+            }
+        }
+        let (h, s, y) = refine(&echoes, 1.0, 0.3, -10.0, 10.0).unwrap();
+        assert!((h - 4.5).abs() < 1e-4 && (s - 1.0).abs() < 0.1 && (y - 0.3).abs() < 0.05, "{h} {s} {y}");
+        // A slope up to the left, the lane ending at y = 0.2: the lowest is at that edge.
+        let slope: Vec<Echo> = echoes.iter().map(|e| Echo { h_m: 5.0 - 0.2 * e.y_m, ..*e }).collect();
+        let (h, _, y) = refine(&slope, 1.0, 0.3, -10.0, 0.2).unwrap();
+        assert!((y - 0.2).abs() < 1e-9 && (h - 4.96).abs() < 1e-9, "{h} {y}");
+    }
+
+    #[test]
+    fn too_few_echoes_give_nothing() {
+        assert_eq!(refine(&[Echo { s_m: 0.0, y_m: 0.0, h_m: 1.0 }; 3], 0.0, 0.0, -1.0, 1.0), None);
+    }
+}
