@@ -46,7 +46,7 @@ impl Default for GroundConfig {
             max_defect_width_m: 0.6,
             min_inliers: 12,
             max_tilt_deg: 10.0,
-            seed: 0x5EED_0F_6A0D,
+            seed: 0x005E_ED0F_6A0D,
         }
     }
 }
@@ -273,7 +273,7 @@ pub fn fit_ground(
     scratch.dist.clear();
     scratch
         .dist
-        .extend((0..n).map(|i| pt(i)).map(|(y, z)| line.signed_distance(y, z)));
+        .extend((0..n).map(pt).map(|(y, z)| line.signed_distance(y, z)));
     build_segments(points, cand, &scratch.dist, cfg, &mut scratch.segments);
     let (from, to) = carriageway(&scratch.segments, vehicle_y_m)?;
     // Refit on the carriageway alone (the far carriageway may lie at another level).
