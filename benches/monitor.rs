@@ -5,9 +5,9 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use roadscan::monitor::cartesian::PolarScan;
 use roadscan::monitor::{Monitor, MonitorConfig};
+use roadscan::sensors::lms::{split_frame, ScanData};
 use roadscan::sim::scene::Scene;
 use roadscan::sim::{SimSensor, SimSettings, World};
-use roadscan::sensors::lms::{split_frame, ScanData};
 use std::path::Path;
 
 /// A few hundred real emulated LMS111 scans of the tunnel scene.
@@ -16,7 +16,11 @@ fn scans() -> Vec<(Vec<f32>, Vec<f32>, f64, f64)> {
     let scene = Scene::load(&path).expect("scene");
     let world = World::new(scene, &SimSettings::default(), 1).expect("world");
     let mut out = Vec::new();
-    for m in world.filter(|m| m.sensor == SimSensor::Lms111).step_by(4).take(400) {
+    for m in world
+        .filter(|m| m.sensor == SimSensor::Lms111)
+        .step_by(4)
+        .take(400)
+    {
         let (dialect, payload, _) = split_frame(&m.bytes, 1 << 20).expect("frame");
         let scan = ScanData::decode(payload, dialect).expect("scan");
         let dist = scan.channel_16bit(b"DIST1").expect("DIST1");

@@ -12,8 +12,8 @@ use roadscan::sensors::lms::client::{check_settings, ClientOptions, ScanStream, 
 use roadscan::sensors::lms::{Dialect, Model};
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
-use roadscan::sim::slice::FlatRoad;
 use roadscan::sim::server::LmsServer;
+use roadscan::sim::slice::FlatRoad;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {

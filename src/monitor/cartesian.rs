@@ -109,7 +109,11 @@ pub struct ScanPoint {
 
 /// Algorithm 1: every beam with an echo, in the vehicle frame, appended to `out` (cleared
 /// first, so a caller's buffer is reused and nothing is allocated once it is warm).
-pub fn to_vehicle(scan: &PolarScan<'_>, vehicle_from_scanner: &Transform2, out: &mut Vec<ScanPoint>) {
+pub fn to_vehicle(
+    scan: &PolarScan<'_>,
+    vehicle_from_scanner: &Transform2,
+    out: &mut Vec<ScanPoint>,
+) {
     out.clear();
     for (i, &r) in scan.ranges_m.iter().enumerate() {
         if !(r > 0.0 && r.is_finite()) {

@@ -211,7 +211,10 @@ mod tests {
         let (r, l) = (r.unwrap(), l.unwrap());
         assert_eq!(r.kind, BoundaryKind::Wall);
         assert_eq!(l.kind, BoundaryKind::Wall);
-        assert!((r.y_m + 4.0).abs() < 0.05 && (l.y_m - 4.5).abs() < 0.05, "{r:?} {l:?}");
+        assert!(
+            (r.y_m + 4.0).abs() < 0.05 && (l.y_m - 4.5).abs() < 0.05,
+            "{r:?} {l:?}"
+        );
     }
 
     #[test]

@@ -265,9 +265,9 @@ pub fn fit_ground(
     let (_, mut line) = best?;
     // Local optimisation: least squares on the inliers, inliers again.
     for _ in 0..2 {
-        let inl = (0..n).map(pt).filter(|&(y, z)| {
-            line.signed_distance(y, z).abs() < cfg.inlier_distance_m
-        });
+        let inl = (0..n)
+            .map(pt)
+            .filter(|&(y, z)| line.signed_distance(y, z).abs() < cfg.inlier_distance_m);
         line = Line2::fit(inl).unwrap_or(line);
     }
     scratch.dist.clear();
@@ -381,7 +381,9 @@ fn carriageway(segments: &[GroundSegment], vehicle_y_m: f64) -> Option<(f64, f64
         let d = if (span.0..=span.1).contains(&vehicle_y_m) {
             0.0
         } else {
-            (span.0 - vehicle_y_m).abs().min((span.1 - vehicle_y_m).abs())
+            (span.0 - vehicle_y_m)
+                .abs()
+                .min((span.1 - vehicle_y_m).abs())
         };
         if best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, span));

@@ -166,7 +166,13 @@ mod tests {
     fn three_lines_two_lanes_and_shoulders_are_no_lanes() {
         let s = lanes(&[-3.5, 0.0, 3.5], &[], [-4.5, 4.5]);
         assert_eq!(s.lanes.len(), 2);
-        assert_eq!(s.lanes[0], Lane { right_y_m: -3.5, left_y_m: 0.0 });
+        assert_eq!(
+            s.lanes[0],
+            Lane {
+                right_y_m: -3.5,
+                left_y_m: 0.0
+            }
+        );
     }
 
     #[test]
@@ -176,7 +182,13 @@ mod tests {
         assert_eq!(s.lines[1].source, LineSource::Remembered);
         let s = lanes(&[-5.25, 5.25], &[], [-6.0, 6.0]);
         assert_eq!(s.lanes.len(), 3, "{s:?}");
-        assert!(s.lines.iter().filter(|l| l.source == LineSource::Predicted).count() == 2);
+        assert!(
+            s.lines
+                .iter()
+                .filter(|l| l.source == LineSource::Predicted)
+                .count()
+                == 2
+        );
     }
 
     #[test]

@@ -178,8 +178,9 @@ impl Monitor {
                 scan_counter: scan.scan_counter,
             })?;
         self.ranges.clear();
-        self.ranges
-            .extend((0..dist.values.len()).map(|i| (dist.scaled(i).unwrap_or(0.0) / 1000.0) as f32));
+        self.ranges.extend(
+            (0..dist.values.len()).map(|i| (dist.scaled(i).unwrap_or(0.0) / 1000.0) as f32),
+        );
         self.remission.clear();
         if let Some(rssi) = scan.channel_8bit(b"RSSI1") {
             let full = f32::from(u8::MAX);
@@ -339,9 +340,8 @@ fn edge_fit(gap_m: f64, cfg: &LaneConfig) -> f64 {
 
 /// Remembers every paint-like stripe of line width, so that persistence can build up.
 fn update_tracks(tracks: &mut Vec<Track>, stripes: &[ScoredStripe], scan_no: u64) {
-    let line_like = |s: &&ScoredStripe| {
-        s.contrast > 0.05 && s.stripe.width_m() < 0.45 + s.stripe.spacing_m
-    };
+    let line_like =
+        |s: &&ScoredStripe| s.contrast > 0.05 && s.stripe.width_m() < 0.45 + s.stripe.spacing_m;
     for s in stripes.iter().filter(line_like) {
         let c = s.stripe.centre_y_m();
         match tracks

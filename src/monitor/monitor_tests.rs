@@ -76,12 +76,15 @@ fn a_sewer_cover_mid_lane_is_rejected_and_a_lost_line_is_remembered() {
         .expect("cover is a candidate");
     assert!(!cover.is_line, "{cover:?}");
     assert_eq!(cs.lanes.lanes.len(), 2, "{:?}", cs.lanes);
-    assert!(cs
-        .lanes
-        .lines
-        .iter()
-        .any(|l| l.source == lanes::LineSource::Remembered && l.y_m.abs() < 0.1),
-        "{:?} {:?}", cs.lanes, cs.stripes);
+    assert!(
+        cs.lanes
+            .lines
+            .iter()
+            .any(|l| l.source == lanes::LineSource::Remembered && l.y_m.abs() < 0.1),
+        "{:?} {:?}",
+        cs.lanes,
+        cs.stripes
+    );
 }
 
 #[test]

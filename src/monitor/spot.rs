@@ -47,9 +47,7 @@ impl SpotConfig {
     /// `incidence_rad` by the spot's centre.
     pub fn true_range_m(&self, range_m: f64, incidence_rad: f64) -> f64 {
         let eps = self.half_angle_rad(range_m);
-        let i = incidence_rad
-            .abs()
-            .min(self.max_incidence_deg.to_radians());
+        let i = incidence_rad.abs().min(self.max_incidence_deg.to_radians());
         let nearest = if i > eps { i - eps } else { 0.0 };
         range_m * nearest.cos() / i.cos()
     }
@@ -151,7 +149,14 @@ mod tests {
         // The first echo comes from the spot's edge at 10° + ε.
         let r_first = 2.3 / (10f64.to_radians() + eps).sin();
         let back = c.true_range_m(r_first, 80f64.to_radians());
-        assert!((back - r_true).abs() < 0.01 * (r_true - r_first), "{back} {r_true} {r_first}");
-        assert!(r_true - r_first > 0.4, "the effect is large: {}", r_true - r_first);
+        assert!(
+            (back - r_true).abs() < 0.01 * (r_true - r_first),
+            "{back} {r_true} {r_first}"
+        );
+        assert!(
+            r_true - r_first > 0.4,
+            "the effect is large: {}",
+            r_true - r_first
+        );
     }
 }

@@ -32,7 +32,9 @@ pub fn cast(segs: &[Seg], mount: &Mounting, sigma_m: f64, seed: u64) -> (Vec<f32
     let mut ranges = Vec::new();
     let mut rems = Vec::new();
     for i in 0..541 {
-        let dir = t.beam_direction_deg(-45.0 + 0.5 * f64::from(i)).to_radians();
+        let dir = t
+            .beam_direction_deg(-45.0 + 0.5 * f64::from(i))
+            .to_radians();
         let (dz, dy) = dir.sin_cos();
         let mut best: Option<(f64, f64)> = None;
         for s in segs {

@@ -12,13 +12,19 @@ use roadscan_workbench::survey::{collect, Calibration};
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/scenes/moore-park-tunnel.toml");
+    let scene_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/scenes/moore-park-tunnel.toml");
     let scene = Scene::load(&scene_path).expect("scene");
     let world = World::new(scene, &SimSettings::default(), 1).expect("world");
-    let run = std::env::temp_dir().join(format!("roadscan-bench-clearance-{}.mcap", std::process::id()));
+    let run = std::env::temp_dir().join(format!(
+        "roadscan-bench-clearance-{}.mcap",
+        std::process::id()
+    ));
     let _ = std::fs::remove_file(&run);
     roadscan::run::emulated::write_world(world, &run, &scene_path).expect("write run");
-    let duration_s = collect(&run, Calibration::default()).expect("run").duration_s;
+    let duration_s = collect(&run, Calibration::default())
+        .expect("run")
+        .duration_s;
     eprintln!("run lasts {duration_s:.1} s");
     let mut g = c.benchmark_group("workbench");
     g.sample_size(10);

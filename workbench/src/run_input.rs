@@ -40,11 +40,28 @@ pub enum RunInputError {
 /// One decoded item, in file order.
 #[derive(Debug)]
 pub enum Input<'a> {
-    Lms111 { t_ns: u64, scan: &'a ScanData },
-    Lms400 { t_ns: u64, scan: &'a Lms400Scan },
-    Odometer { t_ns: u64, ticks: u32 },
-    Imu { t_ns: u64, roll_deg: f64, pitch_deg: f64, yaw_deg: f64 },
-    Event { t_ns: u64, json: &'a str },
+    Lms111 {
+        t_ns: u64,
+        scan: &'a ScanData,
+    },
+    Lms400 {
+        t_ns: u64,
+        scan: &'a Lms400Scan,
+    },
+    Odometer {
+        t_ns: u64,
+        ticks: u32,
+    },
+    Imu {
+        t_ns: u64,
+        roll_deg: f64,
+        pitch_deg: f64,
+        yaw_deg: f64,
+    },
+    Event {
+        t_ns: u64,
+        json: &'a str,
+    },
 }
 
 /// What was read, for the report and for the error on a bad run.
@@ -63,7 +80,11 @@ pub struct InputSummary {
 
 /// Which sensor a channel carries: the `kind` metadata, else the topic name.
 fn sensor_of(channel: &ChannelInfo) -> Option<SensorKind> {
-    if let Some(k) = channel.metadata.get("kind").and_then(|k| SensorKind::from_name(k)) {
+    if let Some(k) = channel
+        .metadata
+        .get("kind")
+        .and_then(|k| SensorKind::from_name(k))
+    {
         return Some(k);
     }
     if channel.topic.ends_with("/unframed") {
@@ -95,7 +116,8 @@ pub fn read(path: &Path, mut visit: impl FnMut(Input<'_>)) -> Result<InputSummar
     let outcome = read_run(path, |item| match item {
         RunItem::Channel(c) => {
             topics.push(c.topic.clone());
-            saw_lms111 |= sensor_of(c) == Some(SensorKind::Lms111) && !c.topic.ends_with("/unframed");
+            saw_lms111 |=
+                sensor_of(c) == Some(SensorKind::Lms111) && !c.topic.ends_with("/unframed");
         }
         RunItem::Metadata { name, metadata } => {
             s.metadata.insert(name.to_owned(), metadata.clone());
@@ -161,7 +183,10 @@ pub fn read(path: &Path, mut visit: impl FnMut(Input<'_>)) -> Result<InputSummar
         return Err(RunInputError::NoScans {
             path: path.into(),
             failures: s.decode_failures,
-            first: s.first_failure.clone().unwrap_or_else(|| "no messages".into()),
+            first: s
+                .first_failure
+                .clone()
+                .unwrap_or_else(|| "no messages".into()),
         });
     }
     Ok(s)
@@ -170,7 +195,9 @@ pub fn read(path: &Path, mut visit: impl FnMut(Input<'_>)) -> Result<InputSummar
 /// One CoLa frame holding `LMDscandata`, decoded into `scan` (buffers reused).
 pub fn decode_lms111(frame: &[u8], scan: &mut ScanData) -> Result<(), String> {
     let (dialect, payload, _) = split_frame(frame, MAX_FRAME_PAYLOAD).map_err(|e| e.to_string())?;
-    scan.decode_into(payload, dialect).map(|_| ()).map_err(|e| e.to_string())
+    scan.decode_into(payload, dialect)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 /// One CoLa-B frame holding an LMS400 measurement.
@@ -178,7 +205,10 @@ pub fn decode_lms400(frame: &[u8]) -> Result<Lms400Scan, String> {
     let (dialect, payload, _) = split_frame(frame, MAX_FRAME_PAYLOAD).map_err(|e| e.to_string())?;
     match Reply::decode(payload, dialect).map_err(|e| e.to_string())? {
         Reply::Lms400Scan(scan) => Ok(*scan),
-        other => Err(format!("not an LMS400 measurement: {:?}", other.kind_and_name())),
+        other => Err(format!(
+            "not an LMS400 measurement: {:?}",
+            other.kind_and_name()
+        )),
     }
 }
 
@@ -190,7 +220,9 @@ pub fn decode_counter_line(bytes: &[u8]) -> Option<u32> {
         .map_or(0, |e| e + 1);
     let frame = nmea_framing::check(bytes.get(..end)?).ok()?;
     let sentence = nmea::parse(&frame).ok()?;
-    counter_line::from_sentence(&sentence)?.ok().map(|c| c.ticks)
+    counter_line::from_sentence(&sentence)?
+        .ok()
+        .map(|c| c.ticks)
 }
 
 /// Roll, pitch, yaw (degrees) of an Xbus MTData2 frame; `None` without orientation.

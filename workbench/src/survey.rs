@@ -10,7 +10,9 @@
 
 use std::path::Path;
 
-use roadscan::monitor::cartesian::{to_vehicle, vehicle_from_scanner, Mounting, PolarScan, ScanPoint};
+use roadscan::monitor::cartesian::{
+    to_vehicle, vehicle_from_scanner, Mounting, PolarScan, ScanPoint,
+};
 use roadscan::monitor::curbs::Boundary;
 use roadscan::monitor::ground::Ground;
 use roadscan::monitor::{Monitor, MonitorConfig, ScoredStripe};
@@ -207,15 +209,22 @@ impl Collector {
             Input::Lms400 { t_ns, scan } => {
                 self.ranges.clear();
                 let scale = f64::from(scan.distance_scaling) / LMS400_DISTANCE_SCALING_PER_M;
-                self.ranges
-                    .extend(scan.distances.iter().map(|&d| (f64::from(d) * scale) as f32));
+                self.ranges.extend(
+                    scan.distances
+                        .iter()
+                        .map(|&d| (f64::from(d) * scale) as f32),
+                );
                 let polar = PolarScan {
                     start_angle_deg: f64::from(scan.start_angle_1e4deg) / 1e4,
                     step_deg: f64::from(scan.angular_step_1e4deg) / 1e4,
                     ranges_m: &self.ranges,
                     remission: &[],
                 };
-                to_vehicle(&polar, &vehicle_from_scanner(&self.cal.lms400), &mut self.points);
+                to_vehicle(
+                    &polar,
+                    &vehicle_from_scanner(&self.cal.lms400),
+                    &mut self.points,
+                );
                 let overhead: Vec<OverheadPoint> = self
                     .points
                     .iter()
@@ -303,6 +312,8 @@ mod tests {
         // Device 0° points to the vehicle's right (−y).
         assert!((t.beam_direction_deg(0.0) - 180.0).abs() < 1e-9);
         let (y, z) = t.apply(1.0, 0.0);
-        assert!((y - (HALF_SCANNER_SPACING_M - 1.0)).abs() < 1e-9 && (z - FRAME_HEIGHT_M).abs() < 1e-9);
+        assert!(
+            (y - (HALF_SCANNER_SPACING_M - 1.0)).abs() < 1e-9 && (z - FRAME_HEIGHT_M).abs() < 1e-9
+        );
     }
 }

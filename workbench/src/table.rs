@@ -65,7 +65,12 @@ pub fn inventory_frames(inv: &Inventory) -> PolarsResult<Vec<(&'static str, Data
         "fade_index" => inv.markings.iter().map(|m| m.fade).collect::<Vec<_>>(),
         "below_threshold" => inv.markings.iter().map(|m| m.below_threshold).collect::<Vec<_>>(),
     )?;
-    Ok(vec![("lanes", lanes), ("lines", lines), ("curbs", curbs), ("markings", markings)])
+    Ok(vec![
+        ("lanes", lanes),
+        ("lines", lines),
+        ("curbs", curbs),
+        ("markings", markings),
+    ])
 }
 
 /// Writes `df` as CSV (header row) to `path`.
@@ -88,7 +93,11 @@ pub fn write_parquet(df: &mut DataFrame, path: &Path) -> anyhow::Result<()> {
 
 /// `path` with `-name` inserted before its extension (one file per inventory table).
 pub fn with_suffix(path: &Path, name: &str) -> std::path::PathBuf {
-    let stem = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
-    let ext = path.extension().map_or_else(String::new, |e| format!(".{}", e.to_string_lossy()));
+    let stem = path
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let ext = path
+        .extension()
+        .map_or_else(String::new, |e| format!(".{}", e.to_string_lossy()));
     path.with_file_name(format!("{stem}-{name}{ext}"))
 }

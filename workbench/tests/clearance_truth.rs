@@ -9,12 +9,21 @@ use roadscan_workbench::clearance::{clearance, StructureClearance};
 use serde_json::Value;
 
 /// Compares; returns the failures and the worst clearance error (m).
-fn compare(scene: &str, result: &[StructureClearance], truth: &Value, strict: bool) -> (Vec<String>, f64) {
+fn compare(
+    scene: &str,
+    result: &[StructureClearance],
+    truth: &Value,
+    strict: bool,
+) -> (Vec<String>, f64) {
     let mut bad = Vec::new();
     let mut worst = 0.0_f64;
     let ts = truth["structures"].as_array().cloned().unwrap_or_default();
     if result.len() != ts.len() {
-        bad.push(format!("{scene}: {} structures found, {} true", result.len(), ts.len()));
+        bad.push(format!(
+            "{scene}: {} structures found, {} true",
+            result.len(),
+            ts.len()
+        ));
     }
     for t in &ts {
         let kind = t["kind"].as_str().unwrap_or("");
@@ -24,7 +33,11 @@ fn compare(scene: &str, result: &[StructureClearance], truth: &Value, strict: bo
         };
         let tl = t["lanes"].as_array().cloned().unwrap_or_default();
         if r.lane_count != tl.len() {
-            bad.push(format!("{scene} {kind}: {} lanes, {} true", r.lane_count, tl.len()));
+            bad.push(format!(
+                "{scene} {kind}: {} lanes, {} true",
+                r.lane_count,
+                tl.len()
+            ));
         }
         for l in &tl {
             let lane = l["lane"].as_u64().unwrap_or(0) as u32;
@@ -48,13 +61,21 @@ fn compare(scene: &str, result: &[StructureClearance], truth: &Value, strict: bo
                 m.scanner.name(), m.chainage_m, f("chainage_m"), m.offset_from_left_border_m, f("offset_from_left_border_m")
             );
             if strict && e > tol {
-                bad.push(format!("{scene} {kind} lane {lane}: {:.4} vs {:.4}", m.min_clearance_m, f("min_clearance_m")));
+                bad.push(format!(
+                    "{scene} {kind} lane {lane}: {:.4} vs {:.4}",
+                    m.min_clearance_m,
+                    f("min_clearance_m")
+                ));
             }
             // A steel bridge's cross beams are identical: which one is lowest is decided by
             // the road's mm-scale unevenness, below the scanners' noise; its chainage is
             // reported, not checked.
             if strict && kind != "steel_bridge" && (m.chainage_m - f("chainage_m")).abs() > 0.5 {
-                bad.push(format!("{scene} {kind} lane {lane}: chainage {:.2} vs {:.2}", m.chainage_m, f("chainage_m")));
+                bad.push(format!(
+                    "{scene} {kind} lane {lane}: chainage {:.2} vs {:.2}",
+                    m.chainage_m,
+                    f("chainage_m")
+                ));
             }
         }
     }

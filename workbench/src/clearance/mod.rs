@@ -84,7 +84,12 @@ struct Candidate {
 }
 
 /// The lowest window mean of `pts` (one scan, beam order) inside `[right_y, left_y]`.
-fn scan_minimum(pts: &[OverheadPoint], right_y: f64, left_y: f64, sigma_m: f64) -> Option<(f64, f64, f64)> {
+fn scan_minimum(
+    pts: &[OverheadPoint],
+    right_y: f64,
+    left_y: f64,
+    sigma_m: f64,
+) -> Option<(f64, f64, f64)> {
     let mut best: Option<(f64, f64, f64)> = None;
     let inside = |p: &OverheadPoint| (right_y..=left_y).contains(&f64::from(p.y_m));
     for w in pts.windows(WINDOW) {
@@ -130,7 +135,12 @@ fn lane_minimum(
         .iter()
         .filter_map(|&(s, pts)| {
             let (h, y, sp) = scan_minimum(pts, right_y, left_y, sigma_m)?;
-            Some(Candidate { h_m: h, y_m: y, chainage_m: s, spacing_m: sp })
+            Some(Candidate {
+                h_m: h,
+                y_m: y,
+                chainage_m: s,
+                spacing_m: sp,
+            })
         })
         .collect();
     let h0 = per_scan.iter().map(|c| c.h_m).fold(f64::MAX, f64::min);
@@ -160,7 +170,11 @@ fn lane_minimum(
                         ((y - c.y_m).abs() <= refine::HALF_Y_M
                             && (right_y..=left_y).contains(&y)
                             && h <= c.h_m + refine::MAX_ABOVE_M)
-                            .then_some(refine::Echo { s_m: s, y_m: y, h_m: h })
+                            .then_some(refine::Echo {
+                                s_m: s,
+                                y_m: y,
+                                h_m: h,
+                            })
                     })
                 })
                 .collect();
@@ -168,9 +182,12 @@ fn lane_minimum(
                 return *c;
             }
             match refine::refine(&echoes, c.chainage_m, c.y_m, right_y, left_y) {
-                Some((h, s, y)) if (h - c.h_m).abs() < refine::MAX_ABOVE_M => {
-                    Candidate { h_m: h, y_m: y, chainage_m: s, ..*c }
-                }
+                Some((h, s, y)) if (h - c.h_m).abs() < refine::MAX_ABOVE_M => Candidate {
+                    h_m: h,
+                    y_m: y,
+                    chainage_m: s,
+                    ..*c
+                },
                 _ => *c,
             }
         })
@@ -211,20 +228,27 @@ pub fn clearance(survey: &Survey, required_m: Option<f64>) -> Vec<StructureClear
         .collect()
 }
 
-fn structure_clearance(survey: &Survey, st: &Structure, name: String, required_m: Option<f64>) -> StructureClearance {
+fn structure_clearance(
+    survey: &Survey,
+    st: &Structure,
+    name: String,
+    required_m: Option<f64>,
+) -> StructureClearance {
     let cal = &survey.calibration;
     let near: Vec<&Section> = survey
         .sections
         .iter()
         .filter(|s| {
-            s.chainage_m
-                .is_some_and(|c| c >= st.from_m - LAYOUT_CONTEXT_M && c <= st.to_m + LAYOUT_CONTEXT_M)
+            s.chainage_m.is_some_and(|c| {
+                c >= st.from_m - LAYOUT_CONTEXT_M && c <= st.to_m + LAYOUT_CONTEXT_M
+            })
         })
         .collect();
     let lay: LaneLayout = layout(&near, cal.lane_width_m, cal.left_shoulder_m);
     let sigma111 = cal.lms111_errors.sigma_mm / 1000.0;
     let sigma400 = cal.lms400_errors.sigma_mm / 1000.0;
-    let in_structure = |c: Option<f64>| c.is_some_and(|c| c >= st.from_m - 0.5 && c <= st.to_m + 0.5);
+    let in_structure =
+        |c: Option<f64>| c.is_some_and(|c| c >= st.from_m - 0.5 && c <= st.to_m + 0.5);
     // The entrance: the first overhead echo of either scanner.
     let first400 = survey
         .lms400

@@ -28,10 +28,11 @@ fn solve(mut a: [[f64; 6]; 6], mut b: [f64; 6], n: usize) -> Option<[f64; 6]> {
         }
         a.swap(c, p);
         b.swap(c, p);
+        let pivot = a[c];
         for r in c + 1..n {
-            let f = a[r][c] / a[c][c];
-            for k in c..n {
-                a[r][k] -= f * a[c][k];
+            let f = a[r][c] / pivot[c];
+            for (x, p) in a[r][c..n].iter_mut().zip(&pivot[c..n]) {
+                *x -= f * p;
             }
             b[r] -= f * b[c];
         }
@@ -47,15 +48,28 @@ fn solve(mut a: [[f64; 6]; 6], mut b: [f64; 6], n: usize) -> Option<[f64; 6]> {
 /// The lowest point of the quadratic fitted to `echoes` around `(s0, y0)` inside the lane
 /// `[right_y, left_y]`: `(h, s, y)`. Terms are dropped where the data do not span them
 /// (a pole seen by one cross-section has no along-road extent).
-pub fn refine(echoes: &[Echo], s0: f64, y0: f64, right_y: f64, left_y: f64) -> Option<(f64, f64, f64)> {
+pub fn refine(
+    echoes: &[Echo],
+    s0: f64,
+    y0: f64,
+    right_y: f64,
+    left_y: f64,
+) -> Option<(f64, f64, f64)> {
     let n = echoes.len();
     if n < 6 {
         return None;
     }
-    let (smin, smax) = echoes.iter().fold((f64::MAX, f64::MIN), |a, e| (a.0.min(e.s_m), a.1.max(e.s_m)));
-    let (ymin, ymax) = echoes.iter().fold((f64::MAX, f64::MIN), |a, e| (a.0.min(e.y_m), a.1.max(e.y_m)));
+    let (smin, smax) = echoes.iter().fold((f64::MAX, f64::MIN), |a, e| {
+        (a.0.min(e.s_m), a.1.max(e.s_m))
+    });
+    let (ymin, ymax) = echoes.iter().fold((f64::MAX, f64::MIN), |a, e| {
+        (a.0.min(e.y_m), a.1.max(e.y_m))
+    });
     let distinct_s = {
-        let mut v: Vec<i64> = echoes.iter().map(|e| (e.s_m * 1000.0).round() as i64).collect();
+        let mut v: Vec<i64> = echoes
+            .iter()
+            .map(|e| (e.s_m * 1000.0).round() as i64)
+            .collect();
         v.sort_unstable();
         v.dedup();
         v.len()
@@ -98,7 +112,11 @@ pub fn refine(echoes: &[Echo], s0: f64, y0: f64, right_y: f64, left_y: f64) -> O
     }
     let x = solve(ata, atb, m)?;
     let eval = |s: f64, y: f64| {
-        let (r, _) = row(&Echo { s_m: s, y_m: y, h_m: 0.0 });
+        let (r, _) = row(&Echo {
+            s_m: s,
+            y_m: y,
+            h_m: 0.0,
+        });
         (0..m).map(|i| r[i] * x[i]).sum::<f64>()
     };
     // The lowest point over the lane's part of the neighbourhood across the road, and its
@@ -107,7 +125,10 @@ pub fn refine(echoes: &[Echo], s0: f64, y0: f64, right_y: f64, left_y: f64) -> O
     if y_lo > y_hi {
         return None;
     }
-    let (s_lo, s_hi) = ((s0 - HALF_S_M / 2.0).max(smin), (s0 + HALF_S_M / 2.0).min(smax));
+    let (s_lo, s_hi) = (
+        (s0 - HALF_S_M / 2.0).max(smin),
+        (s0 + HALF_S_M / 2.0).min(smax),
+    );
     let mut best: Option<(f64, f64, f64)> = None;
     const STEPS: usize = 10;
     for i in 0..=STEPS {
@@ -134,19 +155,45 @@ mod tests {
         for i in 0..9 {
             for j in 0..11 {
                 let (s, y) = (0.3 + 0.175 * f64::from(i), 0.05 + 0.05 * f64::from(j));
-                echoes.push(Echo { s_m: s, y_m: y, h_m: 4.5 + 0.05 * (s - 1.0).powi(2) + 0.2 * (y - 0.3).powi(2) });
+                echoes.push(Echo {
+                    s_m: s,
+                    y_m: y,
+                    h_m: 4.5 + 0.05 * (s - 1.0).powi(2) + 0.2 * (y - 0.3).powi(2),
+                });
             }
         }
         let (h, s, y) = refine(&echoes, 1.0, 0.3, -10.0, 10.0).unwrap();
-        assert!((h - 4.5).abs() < 1e-4 && (s - 1.0).abs() < 0.1 && (y - 0.3).abs() < 0.05, "{h} {s} {y}");
+        assert!(
+            (h - 4.5).abs() < 1e-4 && (s - 1.0).abs() < 0.1 && (y - 0.3).abs() < 0.05,
+            "{h} {s} {y}"
+        );
         // A slope up to the left, the lane ending at y = 0.2: the lowest is at that edge.
-        let slope: Vec<Echo> = echoes.iter().map(|e| Echo { h_m: 5.0 - 0.2 * e.y_m, ..*e }).collect();
+        let slope: Vec<Echo> = echoes
+            .iter()
+            .map(|e| Echo {
+                h_m: 5.0 - 0.2 * e.y_m,
+                ..*e
+            })
+            .collect();
         let (h, _, y) = refine(&slope, 1.0, 0.3, -10.0, 0.2).unwrap();
         assert!((y - 0.2).abs() < 1e-9 && (h - 4.96).abs() < 1e-9, "{h} {y}");
     }
 
     #[test]
     fn too_few_echoes_give_nothing() {
-        assert_eq!(refine(&[Echo { s_m: 0.0, y_m: 0.0, h_m: 1.0 }; 3], 0.0, 0.0, -1.0, 1.0), None);
+        assert_eq!(
+            refine(
+                &[Echo {
+                    s_m: 0.0,
+                    y_m: 0.0,
+                    h_m: 1.0
+                }; 3],
+                0.0,
+                0.0,
+                -1.0,
+                1.0
+            ),
+            None
+        );
     }
 }

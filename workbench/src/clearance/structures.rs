@@ -78,7 +78,13 @@ pub fn detect(sections: &[Section], right_y: f64, left_y: f64) -> Vec<Structure>
             continue;
         }
         cur = match cur {
-            Some((a, b)) if at(i).zip(at(b)).is_some_and(|(ci, cb)| ci - cb <= MAX_GAP_M) => Some((a, i)),
+            Some((a, b))
+                if at(i)
+                    .zip(at(b))
+                    .is_some_and(|(ci, cb)| ci - cb <= MAX_GAP_M) =>
+            {
+                Some((a, i))
+            }
             Some((a, b)) => {
                 out.extend(classify(sections, a, b, right_y, left_y));
                 Some((i, i))
@@ -92,7 +98,13 @@ pub fn detect(sections: &[Section], right_y: f64, left_y: f64) -> Vec<Structure>
     out
 }
 
-fn classify(sections: &[Section], a: usize, b: usize, right_y: f64, left_y: f64) -> Option<Structure> {
+fn classify(
+    sections: &[Section],
+    a: usize,
+    b: usize,
+    right_y: f64,
+    left_y: f64,
+) -> Option<Structure> {
     let from_m = sections.get(a)?.chainage_m?;
     let to_m = sections.get(b)?.chainage_m?;
     let span = sections.get(a..=b)?;
@@ -101,7 +113,9 @@ fn classify(sections: &[Section], a: usize, b: usize, right_y: f64, left_y: f64)
     let walled = span
         .iter()
         .filter(|s| {
-            let wall = |b: Option<roadscan::monitor::curbs::Boundary>| b.is_some_and(|b| b.kind == BoundaryKind::Wall);
+            let wall = |b: Option<roadscan::monitor::curbs::Boundary>| {
+                b.is_some_and(|b| b.kind == BoundaryKind::Wall)
+            };
             wall(s.left) || wall(s.right) || side_walls(s)
         })
         .count() as f64
@@ -118,7 +132,10 @@ fn classify(sections: &[Section], a: usize, b: usize, right_y: f64, left_y: f64)
         })
         .collect();
     lows.sort_by(f64::total_cmp);
-    let pct = |q: f64| lows.get(((lows.len() as f64 - 1.0) * q).round() as usize).copied();
+    let pct = |q: f64| {
+        lows.get(((lows.len() as f64 - 1.0) * q).round() as usize)
+            .copied()
+    };
     let spread = pct(0.9).zip(pct(0.1)).map_or(0.0, |(hi, lo)| hi - lo);
     let kind = if length < MAX_BARRIER_LENGTH_M {
         Kind::Apb

@@ -41,9 +41,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         ticks_per_m: args.ticks_per_m,
         ..Calibration::default()
     };
-    let survey = collect(&args.run, cal).with_context(|| format!("reading {}", args.run.display()))?;
+    let survey =
+        collect(&args.run, cal).with_context(|| format!("reading {}", args.run.display()))?;
     if survey.odometer.is_empty() {
-        anyhow::bail!("{}: no odometer lines: chainage unknown", args.run.display());
+        anyhow::bail!(
+            "{}: no odometer lines: chainage unknown",
+            args.run.display()
+        );
     }
     let result = clearance(&survey, args.required);
     let mut df = table::clearance_frame(&result)?;

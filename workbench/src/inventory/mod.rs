@@ -97,7 +97,8 @@ pub fn inventory(survey: &Survey, fade: &FadeConfig) -> Inventory {
                 to_m: to,
                 side,
                 kind: if walls * 2 > bs.len() { "wall" } else { "curb" },
-                offset_m: median(bs.iter().map(|b| lay.offset_m(b.y_m)).collect()).unwrap_or(f64::NAN),
+                offset_m: median(bs.iter().map(|b| lay.offset_m(b.y_m)).collect())
+                    .unwrap_or(f64::NAN),
                 height_m: median(bs.iter().map(|b| b.height_m).collect()).unwrap_or(f64::NAN),
             });
         }

@@ -89,7 +89,11 @@ fn ratio_fade(hits: &[Hit], fade: &FadeConfig) -> (f64, Option<f64>) {
 }
 
 /// Line tracks and markings of the run.
-pub fn track(survey: &Survey, lay: &LaneLayout, fade: &FadeConfig) -> (Vec<LineTrack>, Vec<Marking>) {
+pub fn track(
+    survey: &Survey,
+    lay: &LaneLayout,
+    fade: &FadeConfig,
+) -> (Vec<LineTrack>, Vec<Marking>) {
     let mut tracks: Vec<Track> = Vec::new();
     let mut done: Vec<Track> = Vec::new();
     for s in &survey.sections {
@@ -107,7 +111,9 @@ pub fn track(survey: &Survey, lay: &LaneLayout, fade: &FadeConfig) -> (Vec<LineT
                 None => tracks.push(Track { hits: vec![hit] }),
             }
         }
-        let (alive, dead): (Vec<_>, Vec<_>) = tracks.into_iter().partition(|t| c - t.last_s() <= MAX_GAP_M);
+        let (alive, dead): (Vec<_>, Vec<_>) = tracks
+            .into_iter()
+            .partition(|t| c - t.last_s() <= MAX_GAP_M);
         tracks = alive;
         done.extend(dead);
     }
@@ -118,14 +124,22 @@ pub fn track(survey: &Survey, lay: &LaneLayout, fade: &FadeConfig) -> (Vec<LineT
         let (from, to) = (t.hits.first().map_or(0.0, |h| h.s), t.last_s());
         if to - from >= MIN_LINE_M {
             let spacing = (to - from) / t.hits.len().max(1) as f64;
-            let seen: f64 = t.hits.windows(2).map(|w| (w[1].s - w[0].s).min(2.0 * spacing.max(0.05))).sum();
+            let seen: f64 = t
+                .hits
+                .windows(2)
+                .map(|w| (w[1].s - w[0].s).min(2.0 * spacing.max(0.05)))
+                .sum();
             let continuity = (seen / (to - from)).clamp(0.0, 1.0);
             let (rem, f) = ratio_fade(&t.hits, fade);
             lines.push(LineTrack {
                 from_m: from,
                 to_m: to,
                 offset_m: lay.offset_m(t.y()),
-                style: if continuity > 0.6 { LineStyle::Solid } else { LineStyle::Dashed },
+                style: if continuity > 0.6 {
+                    LineStyle::Solid
+                } else {
+                    LineStyle::Dashed
+                },
                 continuity,
                 mean_remission: rem,
                 fade: f,
@@ -134,7 +148,11 @@ pub fn track(survey: &Survey, lay: &LaneLayout, fade: &FadeConfig) -> (Vec<LineT
             paint.extend(t.hits);
         }
     }
-    lines.sort_by(|a, b| a.offset_m.total_cmp(&b.offset_m).then(a.from_m.total_cmp(&b.from_m)));
+    lines.sort_by(|a, b| {
+        a.offset_m
+            .total_cmp(&b.offset_m)
+            .then(a.from_m.total_cmp(&b.from_m))
+    });
     (lines, markings(paint, lay, fade))
 }
 
@@ -156,10 +174,12 @@ fn markings(mut paint: Vec<Hit>, lay: &LaneLayout, fade: &FadeConfig) -> Vec<Mar
     clusters
         .into_iter()
         .filter_map(|c| {
-            let (s0, s1) = c.iter().fold((f64::MAX, f64::MIN), |a, h| (a.0.min(h.s), a.1.max(h.s)));
-            let (y0, y1) = c
+            let (s0, s1) = c
                 .iter()
-                .fold((f64::MAX, f64::MIN), |a, h| (a.0.min(h.y - h.width / 2.0), a.1.max(h.y + h.width / 2.0)));
+                .fold((f64::MAX, f64::MIN), |a, h| (a.0.min(h.s), a.1.max(h.s)));
+            let (y0, y1) = c.iter().fold((f64::MAX, f64::MIN), |a, h| {
+                (a.0.min(h.y - h.width / 2.0), a.1.max(h.y + h.width / 2.0))
+            });
             if s1 - s0 < MIN_MARKING_S_M {
                 return None;
             }

@@ -23,7 +23,11 @@ pub fn structure_scenes() -> Vec<PathBuf> {
         })
         .collect();
     v.sort();
-    assert!(!v.is_empty(), "no scene with structures in {}", dir.display());
+    assert!(
+        !v.is_empty(),
+        "no scene with structures in {}",
+        dir.display()
+    );
     v
 }
 
@@ -37,7 +41,11 @@ pub fn emulate(scene_path: &Path, noise_scale: f64, seed: u64) -> (Survey, serde
     };
     let world = World::new(scene, &settings, seed).unwrap();
     let truth = serde_json::to_value(world.truth()).unwrap();
-    let name = scene_path.file_stem().unwrap().to_string_lossy().into_owned();
+    let name = scene_path
+        .file_stem()
+        .unwrap()
+        .to_string_lossy()
+        .into_owned();
     let out = std::env::temp_dir().join(format!(
         "roadscan-wb-{}-{name}-{noise_scale}-{seed}.mcap",
         std::process::id()
