@@ -5,7 +5,9 @@
 
 mod common;
 
+use roadscan::monitor::fade::FadeConfig;
 use roadscan_workbench::clearance::{clearance, StructureClearance};
+use roadscan_workbench::inventory::inventory;
 use serde_json::Value;
 
 /// Compares; returns the failures and the worst clearance error (m).
@@ -91,6 +93,28 @@ fn clearance_of_every_structure_scene_matches_its_truth() {
         let (b, worst) = compare(&name, &clearance(&survey, None), &truth, true);
         println!("{name}: worst {:.1} mm", worst * 1000.0);
         bad.extend(b);
+        // Lane count per inventory stretch against the truth's cross-section there.
+        let inv = inventory(&survey, &FadeConfig::default());
+        for st in &inv.lanes {
+            let mid = 0.5 * (st.from_m + st.to_m);
+            let sec = truth["sections"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .find(|s| {
+                    s["from_m"].as_f64().unwrap_or(f64::MAX) <= mid
+                        && mid < s["to_m"].as_f64().unwrap_or(f64::MIN)
+                });
+            if let Some(sec) = sec {
+                let n = sec["lane_count"].as_u64().unwrap_or(0) as usize;
+                if n != st.lane_count {
+                    bad.push(format!(
+                        "{name} {:.0}–{:.0} m: {} lanes, {n} true",
+                        st.from_m, st.to_m, st.lane_count
+                    ));
+                }
+            }
+        }
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
