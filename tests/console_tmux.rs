@@ -93,6 +93,21 @@ impl Drop for Tmux {
     }
 }
 
+/// Stops the recorder the console started (its watchdog then ends the emulator), also when
+/// the test fails half-way.
+struct StopRecorder(PathBuf);
+
+impl Drop for StopRecorder {
+    fn drop(&mut self) {
+        if self.0.exists() {
+            let _ = Command::new(BIN)
+                .args(["stop", "--socket"])
+                .arg(&self.0)
+                .output();
+        }
+    }
+}
+
 fn wait<T>(what: &str, mut f: impl FnMut() -> Option<T>) -> T {
     let t0 = Instant::now();
     loop {
@@ -158,6 +173,7 @@ fn console_in_tmux_drives_the_emulated_survey() {
     let survey_path = dir.join("survey.toml");
     std::fs::write(&survey_path, survey).unwrap();
     let socket = dir.join("control.sock");
+    let _stop = StopRecorder(socket.clone());
     let runs = dir.join("runs");
     let common = format!(
         "--socket {} --sim-state {}",
