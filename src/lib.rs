@@ -4,9 +4,11 @@
 //! console live here; heavy office analyses live in the `roadscan-workbench` package.
 
 pub mod capture;
+pub mod console;
 pub mod control;
 pub mod iri;
 pub mod logging;
+pub mod monitor;
 pub mod profile;
 pub mod record;
 pub mod run;

@@ -59,7 +59,9 @@ pub async fn run(
         LmsDialect::ColaB => Dialect::ColaB,
         LmsDialect::ColaA => Dialect::ColaA,
     };
-    let options = ClientOptions::new(model(&cfg), dialect);
+    let mut options = ClientOptions::new(model(&cfg), dialect);
+    // The road monitor finds markings by their remission: ask the LMS1xx for RSSI1.
+    options.content.remission = true;
     let mut wanted = match settings(&cfg) {
         Ok(s) => s,
         Err(e) => {
@@ -189,6 +191,7 @@ impl LmsTask {
             Scan::Lms400(_) => None,
         };
         self.shared.record(self.index, false, at, sensor_ns, &wire);
+        super::live::on_scan(&self.shared, self.index, &t.scan, at);
         if let Some(ns) = sensor_ns {
             self.shared.clock_sample(&self.name, i128::from(ns), at);
         }

@@ -2,8 +2,15 @@
 //!
 //! The IRI computation and the profile formats live in the `roadscan` library, because the
 //! emulator needs them for its ground truth; they are re-exported here for the office verbs.
+//! [`survey`] reduces a run (via [`run_input`]) to cross-sections; [`clearance`] and
+//! [`inventory`] analyse them; [`table`] turns results into polars DataFrames.
 //! [`wheel_path`] takes longitudinal profiles per wheel path from a run's LMS400 scans.
 
+pub mod clearance;
+pub mod inventory;
+pub mod run_input;
+pub mod survey;
+pub mod table;
 pub mod wheel_path;
 
 pub use roadscan::{iri, profile};

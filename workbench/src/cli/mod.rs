@@ -1,7 +1,9 @@
 //! Verbs of `roadscan-workbench`; each built verb lives in its own file.
 
+mod clearance;
 mod iri;
 mod iri_run;
+mod road;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,9 +33,9 @@ pub enum Command {
     /// Process a run: navigation, georeferenced scans, every analysis.
     Process(Planned),
     /// Per-lane vertical clearance of tunnels and bridges in a run.
-    Clearance(Planned),
+    Clearance(clearance::Args),
     /// Road inventory of a run: lines, lanes, curbs, markings.
-    Road(Planned),
+    Road(road::Args),
     /// Visual-odometry trajectory (PURSAC) of a run's camera images.
     Vo(Planned),
     /// PDF survey report of a processed run.
@@ -57,8 +59,8 @@ pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     let verb = match cli.command {
         Command::Iri(args) => return iri::run(args),
         Command::Process(_) => "process",
-        Command::Clearance(_) => "clearance",
-        Command::Road(_) => "road",
+        Command::Clearance(args) => return clearance::run(args),
+        Command::Road(args) => return road::run(args),
         Command::Vo(_) => "vo",
         Command::Report(_) => "report",
         Command::Batch(_) => "batch",
