@@ -111,6 +111,21 @@ fn record_reads_back_keeps_sentences_and_guards_its_socket() {
         })
         .unwrap();
     assert_eq!(ok["type"], "ok", "{ok}");
+    // The status compares the received rate with the settings now applied, not the survey's.
+    let applied = (0..50).find_map(|_| {
+        let st = ctl.request(&Request::Status).ok()?;
+        let lms = st["sensors"]
+            .as_array()?
+            .iter()
+            .find(|s| s["name"] == "lms111")?
+            .clone();
+        if lms["configured_rate_hz"].as_f64() == Some(25.0) {
+            return Some(lms);
+        }
+        std::thread::sleep(Duration::from_millis(100));
+        None
+    });
+    assert!(applied.is_some(), "configured_rate_hz never became 25 Hz");
     // A second run in the same session: stop_run, then start_run (never over an existing file).
     let out2 = dir.join("run2.mcap");
     let again = ctl.request(&Request::StartRun { out: out2.clone() });

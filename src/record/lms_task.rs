@@ -170,6 +170,8 @@ impl LmsTask {
             s.state = LinkState::Streaming;
             s.error = None;
             if let Some(st) = settings {
+                // After a reconfigure the rate to compare with is the one now applied.
+                s.configured_rate_hz = Some(st.scan_frequency_hz);
                 s.lms = Some(LmsSettings {
                     frequency_hz: Some(st.scan_frequency_hz),
                     resolution_deg: Some(st.angular_step_deg),
