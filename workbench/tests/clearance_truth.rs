@@ -119,8 +119,8 @@ fn clearance_of_every_structure_scene_matches_its_truth() {
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
+/// Noise doubled (issue 6): structure detection and lane counts must still be right.
 #[test]
-#[ignore = "slow in debug (≈ 40 s): cargo test --release -p roadscan-workbench -- --ignored"]
 fn with_noise_doubled_structures_and_lane_counts_are_still_right() {
     let mut bad = Vec::new();
     for scene in common::structure_scenes() {
