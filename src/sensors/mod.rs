@@ -5,3 +5,4 @@ pub mod imu;
 pub mod lms;
 pub mod nav_decode;
 pub mod odo;
+pub mod stream_buffer;

@@ -14,6 +14,8 @@
 
 use thiserror::Error;
 
+use crate::sensors::stream_buffer::StreamBuffer;
+
 /// Preamble byte [reference §3].
 pub const PREAMBLE: u8 = 0xFA;
 /// Bus ID of the master device; MTi units answer with it [reference §3].
@@ -102,9 +104,7 @@ pub fn encode(bus_id: u8, mid: u8, data: &[u8]) -> Result<Vec<u8>, XbusError> {
 /// Streaming Xbus framer; holds at most one pushed chunk plus one frame.
 #[derive(Debug, Default)]
 pub struct XbusFramer {
-    buf: Vec<u8>,
-    start: usize,
-    base_offset: u64,
+    input: StreamBuffer,
     stats: XbusStats,
 }
 
@@ -115,37 +115,32 @@ impl XbusFramer {
 
     /// Bytes held and not yet handed out (bounded by one frame plus the last pushed chunk).
     pub fn buffered(&self) -> usize {
-        self.buf.len().saturating_sub(self.start)
+        self.input.buffered()
     }
 
     pub fn stats(&self) -> XbusStats {
-        self.stats
+        XbusStats {
+            bytes_skipped: self.input.skipped(),
+            ..self.stats
+        }
     }
 
     pub fn push(&mut self, bytes: &[u8]) {
-        if self.start > 0 {
-            self.buf.drain(..self.start);
-            self.base_offset += self.start as u64;
-            self.start = 0;
-        }
-        self.buf.extend_from_slice(bytes);
+        self.input.push(bytes);
     }
 
     /// End of stream: leftover bytes count as skipped.
     pub fn finish(&mut self) {
-        let left = self.buf.len().saturating_sub(self.start);
-        self.stats.bytes_skipped += left as u64;
-        self.start = self.buf.len();
+        self.input.finish();
     }
 
     fn skip(&mut self, n: usize) {
-        self.start += n;
-        self.stats.bytes_skipped += n as u64;
+        self.input.skip(n);
     }
 
     pub fn try_read(&mut self) -> Option<Result<XbusFrame, XbusError>> {
         loop {
-            let rest = self.buf.get(self.start..)?;
+            let rest = self.input.rest();
             let Some(at) = rest.iter().position(|&b| b == PREAMBLE) else {
                 let n = rest.len();
                 self.skip(n);
@@ -166,7 +161,7 @@ impl XbusFramer {
             } else {
                 (4, usize::from(len_byte))
             };
-            let offset = self.base_offset + self.start as u64;
+            let offset = self.input.offset();
             if len > MAX_DATA_BYTES {
                 self.stats.too_long += 1;
                 self.skip(1);
@@ -196,7 +191,7 @@ impl XbusFramer {
                 }));
             }
             let data = frame.get(header..header + len).unwrap_or_default().to_vec();
-            self.start += header + len + 1;
+            self.input.consume(header + len + 1);
             self.stats.frames += 1;
             return Some(Ok(XbusFrame {
                 bus_id,

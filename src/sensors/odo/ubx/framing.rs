@@ -13,6 +13,8 @@
 
 use thiserror::Error;
 
+use crate::sensors::stream_buffer::StreamBuffer;
+
 /// First sync character [reference §2].
 pub const SYNC_1: u8 = 0xB5;
 /// Second sync character [reference §2].
@@ -93,11 +95,7 @@ pub fn encode(class: u8, id: u8, payload: &[u8]) -> Vec<u8> {
 /// Streaming UBX framer; holds at most one pushed chunk plus one frame.
 #[derive(Debug, Default)]
 pub struct UbxFramer {
-    buf: Vec<u8>,
-    /// Bytes of `buf` already consumed.
-    start: usize,
-    /// Stream offset of `buf[0]`.
-    base_offset: u64,
+    input: StreamBuffer,
     stats: UbxStats,
 }
 
@@ -108,37 +106,32 @@ impl UbxFramer {
 
     /// Bytes held and not yet handed out (bounded by one frame plus the last pushed chunk).
     pub fn buffered(&self) -> usize {
-        self.buf.len().saturating_sub(self.start)
+        self.input.buffered()
     }
 
     pub fn stats(&self) -> UbxStats {
-        self.stats
+        UbxStats {
+            bytes_skipped: self.input.skipped(),
+            ..self.stats
+        }
     }
 
     pub fn push(&mut self, bytes: &[u8]) {
-        if self.start > 0 {
-            self.buf.drain(..self.start);
-            self.base_offset += self.start as u64;
-            self.start = 0;
-        }
-        self.buf.extend_from_slice(bytes);
+        self.input.push(bytes);
     }
 
     /// End of stream: whatever is left is counted as skipped.
     pub fn finish(&mut self) {
-        let left = self.buf.len().saturating_sub(self.start);
-        self.stats.bytes_skipped += left as u64;
-        self.start = self.buf.len();
+        self.input.finish();
     }
 
     fn skip(&mut self, n: usize) {
-        self.start += n;
-        self.stats.bytes_skipped += n as u64;
+        self.input.skip(n);
     }
 
     pub fn try_read(&mut self) -> Option<Result<UbxFrame, UbxFramingError>> {
         loop {
-            let rest = self.buf.get(self.start..)?;
+            let rest = self.input.rest();
             // Hunt for the two sync bytes; keep a lone trailing B5.
             let sync = rest.windows(2).position(|w| w == [SYNC_1, SYNC_2]);
             let Some(at) = sync else {
@@ -155,7 +148,7 @@ impl UbxFramer {
                 return None;
             };
             let len = usize::from(u16::from_le_bytes([lo, hi]));
-            let offset = self.base_offset + self.start as u64;
+            let offset = self.input.offset();
             if len > MAX_PAYLOAD_BYTES {
                 self.stats.too_long += 1;
                 self.skip(1);
@@ -188,7 +181,7 @@ impl UbxFramer {
                 .get(HEADER_BYTES..HEADER_BYTES + len)
                 .unwrap_or_default()
                 .to_vec();
-            self.start += total;
+            self.input.consume(total);
             self.stats.frames += 1;
             return Some(Ok(UbxFrame {
                 class,
