@@ -3,15 +3,14 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
+use super::run_args::RunArgs;
 use roadscan_workbench::clearance::clearance;
-use roadscan_workbench::survey::{collect, Calibration};
 use roadscan_workbench::table;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Run file (.mcap).
-    pub run: PathBuf,
+    #[command(flatten)]
+    pub input: RunArgs,
     /// Print JSON (the shape of the emulator truth's `structures`) instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -24,31 +23,13 @@ pub struct Args {
     /// Required (posted) clearance for pass/fail, m (4.3, 4.6, 4.9 and 5.1 are common).
     #[arg(long, value_name = "M")]
     pub required: Option<f64>,
-    /// Nominal lane width, m.
-    #[arg(long, value_name = "M", default_value_t = 3.5)]
-    pub lane_width: f64,
-    /// Odometer ticks per metre.
-    #[arg(long, value_name = "N", default_value_t = 50.0)]
-    pub ticks_per_m: f64,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.required.is_some_and(|r| !(r > 0.0 && r < 20.0)) {
         anyhow::bail!("--required must be a height in metres (0…20)");
     }
-    let cal = Calibration {
-        lane_width_m: args.lane_width,
-        ticks_per_m: args.ticks_per_m,
-        ..Calibration::default()
-    };
-    let survey =
-        collect(&args.run, cal).with_context(|| format!("reading {}", args.run.display()))?;
-    if survey.odometer.is_empty() {
-        anyhow::bail!(
-            "{}: no odometer lines: chainage unknown",
-            args.run.display()
-        );
-    }
+    let survey = args.input.survey()?;
     let result = clearance(&survey, args.required);
     let mut df = table::clearance_frame(&result)?;
     if let Some(path) = &args.csv {
@@ -59,13 +40,13 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if args.json {
         let out = serde_json::json!({
-            "run": args.run.display().to_string(),
+            "run": args.input.run.display().to_string(),
             "required_clearance_m": args.required,
             "structures": result,
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else if result.is_empty() {
-        println!("{}: no overhead structure found", args.run.display());
+        println!("{}: no overhead structure found", args.input.run.display());
     } else {
         println!("{df}");
     }

@@ -4,6 +4,7 @@ mod clearance;
 mod iri;
 mod iri_run;
 mod road;
+mod run_args;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

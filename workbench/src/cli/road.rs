@@ -3,16 +3,15 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context;
+use super::run_args::RunArgs;
 use roadscan::monitor::fade::FadeConfig;
 use roadscan_workbench::inventory::inventory;
-use roadscan_workbench::survey::{collect, Calibration};
 use roadscan_workbench::table;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Run file (.mcap).
-    pub run: PathBuf,
+    #[command(flatten)]
+    pub input: RunArgs,
     /// Print JSON instead of the tables.
     #[arg(long)]
     pub json: bool,
@@ -22,31 +21,13 @@ pub struct Args {
     /// Also write the tables as Parquet: FILE-lanes.parquet, …
     #[arg(long, value_name = "FILE")]
     pub parquet: Option<PathBuf>,
-    /// Nominal lane width, m.
-    #[arg(long, value_name = "M", default_value_t = 3.5)]
-    pub lane_width: f64,
-    /// Odometer ticks per metre.
-    #[arg(long, value_name = "N", default_value_t = 50.0)]
-    pub ticks_per_m: f64,
     /// Fade index above which a marking is flagged for repainting.
     #[arg(long, value_name = "F", default_value_t = 0.5)]
     pub fade_threshold: f64,
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let cal = Calibration {
-        lane_width_m: args.lane_width,
-        ticks_per_m: args.ticks_per_m,
-        ..Calibration::default()
-    };
-    let survey =
-        collect(&args.run, cal).with_context(|| format!("reading {}", args.run.display()))?;
-    if survey.odometer.is_empty() {
-        anyhow::bail!(
-            "{}: no odometer lines: chainage unknown",
-            args.run.display()
-        );
-    }
+    let survey = args.input.survey()?;
     let fade = FadeConfig {
         flag_above: args.fade_threshold,
         ..FadeConfig::default()
@@ -62,7 +43,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         }
     }
     if args.json {
-        let out = serde_json::json!({ "run": args.run.display().to_string(), "inventory": inv });
+        let out =
+            serde_json::json!({ "run": args.input.run.display().to_string(), "inventory": inv });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         for (name, df) in &frames {

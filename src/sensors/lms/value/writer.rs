@@ -138,35 +138,26 @@ impl ArgWriter {
     /// CoLa-A only differs: a decimal with explicit sign (`+5000`, `-450000`), the form SICK
     /// examples and sick_scan_xd send for `mLMPsetscancfg`. CoLa-B writes an i32.
     pub fn i32_signed_decimal(&mut self, v: i32) -> &mut Self {
-        self.sep();
-        match self.dialect {
-            Dialect::ColaB => self.buf.extend_from_slice(&v.to_be_bytes()),
-            Dialect::ColaA => {
-                let _ = write!(self.buf, "{v:+}");
-            }
-        }
-        self
+        self.signed_decimal(&v.to_be_bytes(), format_args!("{v:+}"))
     }
 
     /// As [`i32_signed_decimal`](Self::i32_signed_decimal) for an unsigned field (u32 in CoLa-B).
     pub fn u32_signed_decimal(&mut self, v: u32) -> &mut Self {
-        self.sep();
-        match self.dialect {
-            Dialect::ColaB => self.buf.extend_from_slice(&v.to_be_bytes()),
-            Dialect::ColaA => {
-                let _ = write!(self.buf, "+{v}");
-            }
-        }
-        self
+        self.signed_decimal(&v.to_be_bytes(), format_args!("+{v}"))
     }
 
     /// As [`i32_signed_decimal`](Self::i32_signed_decimal) for a u16 field.
     pub fn u16_signed_decimal(&mut self, v: u16) -> &mut Self {
+        self.signed_decimal(&v.to_be_bytes(), format_args!("+{v}"))
+    }
+
+    /// CoLa-B: the big-endian bytes; CoLa-A: the signed decimal text.
+    fn signed_decimal(&mut self, be: &[u8], text: std::fmt::Arguments<'_>) -> &mut Self {
         self.sep();
         match self.dialect {
-            Dialect::ColaB => self.buf.extend_from_slice(&v.to_be_bytes()),
+            Dialect::ColaB => self.buf.extend_from_slice(be),
             Dialect::ColaA => {
-                let _ = write!(self.buf, "+{v}");
+                let _ = self.buf.write_fmt(text);
             }
         }
         self
