@@ -37,15 +37,12 @@ fn scans() -> Vec<(Vec<f32>, Vec<f32>, f64, f64)> {
 
 fn bench(c: &mut Criterion) {
     let scans = scans();
-    let cfg = MonitorConfig {
-        mounting: roadscan::monitor::cartesian::Mounting {
-            lateral_m: 0.324,
-            height_m: 2.3,
-            rotation_deg: 180.0,
-            mirrored: true,
-        },
-        ..MonitorConfig::default()
-    };
+    let cfg = MonitorConfig::new(roadscan::monitor::cartesian::Mounting {
+        lateral_m: 0.324,
+        height_m: 2.3,
+        rotation_deg: 180.0,
+        mirrored: true,
+    });
     let mut monitor = Monitor::new(cfg);
     let mut g = c.benchmark_group("monitor");
     g.throughput(Throughput::Elements(scans.len() as u64));

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# Regenerates samples/survey.toml's [calibration.lms111.range_bias]: emulates the Moore Park
-# tunnel (both scanners see its ceiling), measures the LMS111's range bias per beam angle
-# against the LMS400 (`roadscan-workbench calibrate`) and prints the fragment to paste over
-# the one in samples/survey.toml. The emulated unit's error is a property of the unit, not of
+# Regenerates samples/range-bias-emulator.toml's [calibration.lms111.range_bias]: emulates the
+# Moore Park tunnel (both scanners see its ceiling), measures the LMS111's range bias per beam
+# angle against the LMS400 (`roadscan-workbench calibrate`) and prints the fragment (compare it
+# with the table the emulator writes into its runs; no survey of a real vehicle carries it). The emulated unit's error is a property of the unit, not of
 # the run's seed, so the table holds for every emulated run.
 # Usage: scripts/calibrate-sample.sh [SEED] [target dir, default target/debug]  (from the root)
 set -euo pipefail

@@ -3,6 +3,7 @@
 //! Sensors (SICK LMS111/LMS400, GPS, IMU, odometer), their emulator, the recorder and the
 //! console live here; heavy office analyses live in the `roadscan-workbench` package.
 
+pub mod calibration;
 pub mod capture;
 pub mod console;
 pub mod control;

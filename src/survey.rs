@@ -6,9 +6,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::calibration::{Calibration, CalibrationError, OdometerSource, SensorRole};
 use crate::run::schema::{Protocol, SensorKind};
 
 /// `device = "sim"`: the path comes from the emulator's state file.
@@ -35,75 +36,11 @@ pub enum SurveyError {
         sensor: String,
         message: String,
     },
-}
-
-/// A scanner mount that cannot be read from calibration key/values.
-#[derive(Debug, Error, PartialEq)]
-pub enum CalibrationError {
-    #[error("calibration.{key}: missing (a mount needs y_m, z_m and roll_deg)")]
-    Missing { key: String },
-    #[error("calibration.{key}: expected {expected}, got {got:?}")]
-    Malformed {
-        key: String,
-        expected: &'static str,
-        got: String,
+    #[error("{path}: {source}")]
+    Calibration {
+        path: PathBuf,
+        source: CalibrationError,
     },
-}
-
-/// Where a scanner sits and how it is turned (`[calibration.<name>]`; docs/mounting.md): the
-/// optical centre in the vehicle frame (x forward, y left, z up, origin on the road under the
-/// vehicle's centre line), m, and its roll about +x (right-handed, 0 = device 90° up), degrees.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ScannerMount {
-    pub y_m: f64,
-    pub z_m: f64,
-    pub roll_deg: f64,
-}
-
-impl ScannerMount {
-    /// The cross-section transform's mounting (thesis Algorithm 1).
-    pub fn mounting(&self) -> crate::monitor::cartesian::Mounting {
-        crate::monitor::cartesian::mounting_from_roll(self.y_m, self.z_m, self.roll_deg)
-    }
-}
-
-/// One number of flattened calibration (`key` without the `calibration.` prefix).
-pub fn calibration_number(
-    flat: &BTreeMap<String, String>,
-    key: &str,
-) -> Result<Option<f64>, CalibrationError> {
-    let Some(text) = flat.get(key) else {
-        return Ok(None);
-    };
-    match text.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(Some(v)),
-        _ => Err(CalibrationError::Malformed {
-            key: key.to_owned(),
-            expected: "a finite number",
-            got: text.clone(),
-        }),
-    }
-}
-
-/// The mount of scanner `name` from flattened calibration (`lms111.y_m = "0.324"`, as the
-/// run's `roadscan.calibration` metadata holds it): `None` when nothing of `name.` is there.
-pub fn scanner_mount(
-    flat: &BTreeMap<String, String>,
-    name: &str,
-) -> Result<Option<ScannerMount>, CalibrationError> {
-    let prefix = format!("{name}.");
-    if !flat.keys().any(|k| k.starts_with(&prefix)) {
-        return Ok(None);
-    }
-    let need = |field: &str| {
-        let key = format!("{name}.{field}");
-        calibration_number(flat, &key)?.ok_or(CalibrationError::Missing { key })
-    };
-    Ok(Some(ScannerMount {
-        y_m: need("y_m")?,
-        z_m: need("z_m")?,
-        roll_deg: need("roll_deg")?,
-    }))
 }
 
 #[derive(Debug, Clone, Default, Deserialize, PartialEq)]
@@ -131,7 +68,7 @@ pub struct SimSection {
     pub state_file: Option<PathBuf>,
 }
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
 #[serde(rename_all = "lowercase")]
 pub enum LmsModel {
     Lms111,
@@ -295,7 +232,8 @@ pub struct Survey {
     pub lms: Vec<LmsSensor>,
     #[serde(default)]
     pub serial: Vec<SerialSensor>,
-    /// Mounting and lever arms, kept as given and written into the run's metadata.
+    /// Mounting, lever arms, odometer scale, range bias per sensor name, as written; typed by
+    /// [`Survey::calibration`] (`crate::calibration`).
     #[serde(default)]
     pub calibration: toml::Table,
     /// The real-time road monitor and its alarms.
@@ -316,29 +254,76 @@ pub struct MonitorSection {
     pub max_scan_gap_mm: Option<f64>,
 }
 
+impl Survey {
+    /// What each named sensor of the `[[lms]]` and `[[serial]]` lists is.
+    pub fn sensor_roles(&self) -> BTreeMap<String, SensorRole> {
+        let lms = self
+            .lms
+            .iter()
+            .map(|l| (l.name.clone(), SensorRole::Scanner(l.model)));
+        let serial = self.serial.iter().map(|s| {
+            let role = match s.kind {
+                SerialKind::Gps => SensorRole::Gnss,
+                SerialKind::Imu => SensorRole::Imu,
+                SerialKind::Odometer => SensorRole::Odometer(match s.protocol {
+                    SerialProtocol::Ubx => Some(OdometerSource::UbxEsf),
+                    SerialProtocol::CounterLine => Some(OdometerSource::CounterLine),
+                    _ => None,
+                }),
+            };
+            (s.name.clone(), role)
+        });
+        lms.chain(serial).collect()
+    }
+
+    /// The `[calibration]` typed: every `[[lms]]` scanner listed with its model (and its
+    /// mount, when the table gives one).
+    pub fn calibration(&self) -> Result<Calibration, CalibrationError> {
+        let mut cal = crate::calibration::from_table(&self.calibration, &self.sensor_roles())?;
+        for l in &self.lms {
+            cal.scanners
+                .entry(l.name.clone())
+                .or_insert(crate::calibration::Scanner {
+                    model: l.model,
+                    mount: None,
+                    range_bias: None,
+                });
+        }
+        Ok(cal)
+    }
+}
+
 /// A loaded survey and the text it came from (recorded verbatim in the run).
 #[derive(Debug, Clone)]
 pub struct SurveyFile {
     pub path: PathBuf,
     pub text: String,
     pub survey: Survey,
+    /// Its `[calibration]`, typed (what the run's `roadscan.calibration` records).
+    pub calibration: Calibration,
 }
 
 impl SurveyFile {
     /// The built-in sample survey ([`SAMPLE_SURVEY_TOML`]).
     pub fn sample() -> Result<Self, SurveyError> {
-        let path = PathBuf::from(SAMPLE_SURVEY_NAME);
-        let survey = parse(SAMPLE_SURVEY_TOML, &path)?;
-        Ok(Self {
-            path,
-            text: SAMPLE_SURVEY_TOML.to_owned(),
-            survey,
-        })
+        Self::from_text(PathBuf::from(SAMPLE_SURVEY_NAME), SAMPLE_SURVEY_TOML.to_owned())
     }
 
-    /// The survey's `[calibration]` as flat key/values (what a run's metadata records).
-    pub fn calibration_flat(&self) -> BTreeMap<String, String> {
-        flatten_table(&self.survey.calibration)
+    /// A survey from its text (`path` names it in errors and in the run).
+    pub fn from_text(path: PathBuf, text: String) -> Result<Self, SurveyError> {
+        let survey = parse(&text, &path)?;
+        let calibration = survey
+            .calibration()
+            .map_err(|source| SurveyError::Calibration {
+                path: path.clone(),
+                source,
+            })?;
+        Ok(Self {
+            path,
+            text,
+            survey,
+            calibration,
+        })
     }
 
     pub fn load(path: &Path) -> Result<Self, SurveyError> {
@@ -346,12 +331,7 @@ impl SurveyFile {
             path: path.into(),
             source,
         })?;
-        let survey = parse(&text, path)?;
-        Ok(Self {
-            path: path.into(),
-            text,
-            survey,
-        })
+        Self::from_text(path.into(), text)
     }
 }
 
@@ -402,32 +382,6 @@ pub fn parse(text: &str, path: &Path) -> Result<Survey, SurveyError> {
     Ok(survey)
 }
 
-/// Calibration as flat `a.b.c = value` strings for the run's metadata.
-pub fn flatten_table(table: &toml::Table) -> BTreeMap<String, String> {
-    fn walk(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
-        match v {
-            toml::Value::Table(t) => {
-                for (k, v) in t {
-                    let key = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
-                    walk(&key, v, out);
-                }
-            }
-            other => {
-                out.insert(prefix.to_owned(), other.to_string());
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    for (k, v) in table {
-        walk(k, v, &mut out);
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -439,43 +393,23 @@ mod tests {
         let s = &f.survey;
         assert!(s.lms.iter().any(|l| l.model == LmsModel::Lms111));
         assert!(s.serial.iter().any(|l| l.kind == SerialKind::Gps));
-        assert!(!flatten_table(&s.calibration).is_empty());
-    }
-
-    #[test]
-    fn the_sample_survey_mounts_the_scanners_as_the_emulator_does() {
-        let f = SurveyFile::sample().unwrap();
-        let flat = f.calibration_flat();
-        let sim = crate::sim::SimSettings::default();
-        for (name, s) in [("lms111", sim.lms111), ("lms400", sim.lms400)] {
-            let m = scanner_mount(&flat, name).unwrap().unwrap();
-            let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
-            assert!(
-                same(m.y_m, s.y_m) && same(m.z_m, s.z_m) && same(m.roll_deg, s.roll_deg),
-                "{name}: survey {m:?}, emulator {s:?}"
-            );
-        }
-        let ticks = calibration_number(&flat, "odometer.ticks_per_m").unwrap();
-        assert_eq!(ticks, Some(sim.odometer.ticks_per_m));
+        let (name, m) = f.calibration.scanner_mount(LmsModel::Lms111).unwrap();
+        assert_eq!((name, m.z_m, m.roll_deg), ("lms111", 2.3, 98.0));
+        assert_eq!(f.calibration.ticks_per_m(), Some(50.0));
         let on_disk = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/survey.toml");
         assert_eq!(SurveyFile::load(&on_disk).unwrap().text, SAMPLE_SURVEY_TOML);
     }
 
     #[test]
-    fn a_mount_with_a_bad_or_missing_value_names_the_key() {
-        let mut flat: BTreeMap<String, String> = [("lms111.y_m", "0.3"), ("lms111.z_m", "2.3")]
-            .into_iter()
-            .map(|(k, v)| (k.to_owned(), v.to_owned()))
-            .collect();
-        let e = scanner_mount(&flat, "lms111").unwrap_err();
-        assert!(e.to_string().contains("calibration.lms111.roll_deg"), "{e}");
-        flat.insert("lms111.roll_deg".into(), "\"up\"".into());
-        let e = scanner_mount(&flat, "lms111").unwrap_err();
+    fn a_bad_calibration_value_names_the_file_and_key() {
+        let text = "[[lms]]\nname='roof'\nmodel='lms111'\naddress='x'\n\
+                    [calibration.roof]\ny_m=0\nz_m=2\nroll_deg='up'";
+        let e = SurveyFile::from_text("s.toml".into(), text.into()).unwrap_err();
+        let e = e.to_string();
         assert!(
-            e.to_string().contains("roll_deg") && e.to_string().contains("up"),
+            e.contains("s.toml") && e.contains("calibration.roof.roll_deg: expected a number"),
             "{e}"
         );
-        assert_eq!(scanner_mount(&flat, "lms400"), Ok(None));
     }
 
     #[test]

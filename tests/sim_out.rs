@@ -66,13 +66,17 @@ fn emulated_run_has_every_sensor_at_its_rate() {
             "{topic}"
         );
     }
-    // The mount travels with the run: the built-in samples/survey.toml's [calibration],
-    // flattened as `roadscan record` writes it (read back by the independent reader).
-    let cal = python_metadata(&out, "roadscan.calibration");
-    assert_eq!(cal["lms111.roll_deg"], "98.0", "{cal:?}");
-    assert_eq!(cal["lms111.y_m"], "0.324", "{cal:?}");
-    assert_eq!(cal["lms400.z_m"], "2.2665", "{cal:?}");
-    assert_eq!(cal["odometer.ticks_per_m"], "50.0", "{cal:?}");
+    // The mount travels with the run: one typed record of what was emulated (read back by the
+    // independent reader): the mounts, the emulated unit's range bias, the odometer's scale.
+    let cal = calibration_json(&out);
+    let lms111 = &cal["scanners"]["lms111"];
+    assert_eq!(lms111["model"], "lms111", "{cal}");
+    assert_eq!(lms111["mount"]["roll_deg"], 98.0, "{cal}");
+    assert_eq!(lms111["mount"]["y_m"], 0.324, "{cal}");
+    assert_eq!(cal["scanners"]["lms400"]["mount"]["z_m"], 2.2665, "{cal}");
+    assert_eq!(cal["odometer"]["ticks_per_m"], 50.0, "{cal}");
+    let angles = lms111["range_bias"]["angles_deg"].as_array().unwrap();
+    assert_eq!(angles.len(), 271, "one per degree over −45…225°");
     // Never overwritten.
     let again = Command::new(BIN)
         .arg("sim")
@@ -103,16 +107,26 @@ fn python_metadata(run: &Path, name: &str) -> BTreeMap<String, String> {
     serde_json::from_slice(&py.stdout).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
+/// The run's `roadscan.calibration` record: its version and its JSON.
+fn calibration_json(run: &Path) -> serde_json::Value {
+    let meta = python_metadata(run, "roadscan.calibration");
+    assert_eq!(meta["version"], "1", "{meta:?}");
+    serde_json::from_str(&meta["json"]).unwrap()
+}
+
 #[test]
-fn every_calibration_key_of_the_given_survey_reaches_the_run() {
+fn the_given_survey_names_the_sensors_and_its_calibration_reaches_the_run() {
     let dir = tmp("simsurvey");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let sample = std::fs::read_to_string(root.join("samples/survey.toml")).unwrap();
-    // A table nobody knows yet and a changed roll; the sample's range-bias table rides along.
-    let text = sample.replace("roll_deg = 98.0", "roll_deg = 97.0")
-        + "\n[calibration.lms111.future_table]\nrange_m = [1.0, 5.0]\nbias_mm = [3.5, -2.0]\n";
+    // The LMS111 renamed `roof`, its roll changed, the odometer's scale an integer.
+    let text = sample
+        .replace("name = \"lms111\"", "name = \"roof\"")
+        .replace("[calibration.lms111]", "[calibration.roof]")
+        .replace("roll_deg = 98.0", "roll_deg = 97")
+        .replace("ticks_per_m = 50.0", "ticks_per_m = 50");
     let survey = dir.join("survey.toml");
-    std::fs::write(&survey, text).unwrap();
+    std::fs::write(&survey, &text).unwrap();
     let out = dir.join("run.mcap");
     let r = Command::new(BIN)
         .args(["sim", "--scene"])
@@ -126,15 +140,35 @@ fn every_calibration_key_of_the_given_survey_reaches_the_run() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let stderr = String::from_utf8_lossy(&r.stderr);
     assert!(
-        stderr.contains("calibration.lms111"),
+        stderr.contains("calibration.roof") && stderr.contains("differs"),
         "no mount warning: {stderr}"
     );
-    let cal = python_metadata(&out, "roadscan.calibration");
-    assert_eq!(cal["lms111.roll_deg"], "97.0");
-    assert_eq!(cal["lms111.future_table.range_m"], "[1.0, 5.0]");
-    assert_eq!(cal["lms111.future_table.bias_mm"], "[3.5, -2.0]");
-    let angles = &cal["lms111.range_bias.angles_deg"];
-    assert!(angles.starts_with('[') && angles.contains(", "), "{angles}");
+    let cal = calibration_json(&out);
+    assert_eq!(cal["scanners"]["roof"]["mount"]["roll_deg"], 97.0, "{cal}");
+    assert_eq!(cal["odometer"]["ticks_per_m"], 50.0, "{cal}");
+    // The survey gives no range bias: the emulated unit's is recorded.
+    assert!(cal["scanners"]["roof"]["range_bias"]["bias_mm"].is_array(), "{cal}");
+    let topics = python_metadata(&out, "roadscan.survey");
+    assert!(topics["path"].ends_with("survey.toml"), "{topics:?}");
+    // A key nobody knows is an error that names it.
+    let unknown = dir.join("unknown.toml");
+    std::fs::write(
+        &unknown,
+        text.clone() + "\n[calibration.roof.future_table]\nrange_m = [1.0, 5.0]\n",
+    )
+    .unwrap();
+    let r = Command::new(BIN)
+        .args(["sim", "--scene"])
+        .arg(root.join("samples/scenes/steel-bridge.toml"))
+        .arg("--out")
+        .arg(dir.join("unknown.mcap"))
+        .arg("--survey")
+        .arg(&unknown)
+        .output()
+        .unwrap();
+    assert!(!r.status.success());
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("calibration.roof.future_table"), "{e}");
     let bad = Command::new(BIN)
         .args(["sim", "--scene"])
         .arg(root.join("samples/scenes/steel-bridge.toml"))

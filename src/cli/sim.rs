@@ -49,8 +49,9 @@ pub struct Args {
     /// Sensor mounting and error models (TOML, see roadscan::sim::SimSettings).
     #[arg(long, value_name = "FILE", requires = "scene")]
     pub(super) settings: Option<PathBuf>,
-    /// Survey file whose [calibration] (scanner mounts, odometer…) --out records in the run's
-    /// roadscan.calibration; default: the built-in samples/survey.toml (the emulator's mount).
+    /// Survey file whose sensor names and [calibration] (scanner mounts, odometer…) --out
+    /// records in the run's roadscan.calibration; default: the emulated mounts, range bias
+    /// and odometer scale, the sensors named as in samples/survey.toml.
     #[arg(long, value_name = "FILE", requires = "out")]
     pub(super) survey: Option<PathBuf>,
     /// Multiply every modelled noise and error (2 = noise doubled, 0 = exact).

@@ -15,7 +15,8 @@ use roadscan::sim::pty::Pty;
 use roadscan::sim::server::LmsServer;
 use roadscan::sim::world_source::WorldSource;
 use roadscan::sim::{Scene, SimSensor, SimSettings, World, WorldModel};
-use roadscan::survey::{scanner_mount, SurveyFile};
+use roadscan::sim::run_file::emulated_mount;
+use roadscan::survey::{LmsModel, SurveyFile};
 use tracing::{info, warn};
 
 use super::sim::{wait_for_stop, Args};
@@ -44,13 +45,14 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
             write_truth(&world, truth_path)?;
         }
         let duration_s = world.duration_s();
-        let survey = match &args.survey {
-            Some(p) => SurveyFile::load(p)?,
-            None => SurveyFile::sample()?,
+        let summary = match &args.survey {
+            Some(p) => {
+                let survey = SurveyFile::load(p)?;
+                warn_on_mount_mismatch(&survey, &settings);
+                roadscan::sim::run_file::write_world_with_survey(world, out, scene_path, &survey)?
+            }
+            None => roadscan::sim::run_file::write_world(world, out, scene_path)?,
         };
-        warn_on_mount_mismatch(&survey, &settings);
-        let summary =
-            roadscan::run::emulated::write_world_with_survey(world, out, scene_path, &survey)?;
         println!(
             "{}: {duration_s:.1} s emulated, {} messages",
             out.display(),
@@ -72,23 +74,43 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
 }
 
 /// The run will say the scanners sit where the survey file puts them; say so when the
-/// emulator was told otherwise (e.g. `--settings samples/sim-roughness.toml`).
+/// emulator was told otherwise (e.g. `--settings samples/sim-roughness.toml` with a survey
+/// whose LMS400 looks up).
 fn warn_on_mount_mismatch(survey: &SurveyFile, settings: &SimSettings) {
-    let flat = survey.calibration_flat();
-    for (name, s) in [("lms111", settings.lms111), ("lms400", settings.lms400)] {
-        match scanner_mount(&flat, name) {
-            Ok(Some(m))
-                if (m.y_m - s.y_m).abs() < 1e-6
-                    && (m.z_m - s.z_m).abs() < 1e-6
-                    && (m.roll_deg - s.roll_deg).abs() < 1e-6 => {}
-            Ok(m) => warn!(
-                "{}: calibration.{name} {m:?} differs from the emulated mount (y {} m, z {} m, \
-                 roll {}°): the run records the survey's",
-                survey.path.display(),
-                s.y_m,
-                s.z_m,
-                s.roll_deg
-            ),
+    for (model, s) in [
+        (LmsModel::Lms111, &settings.lms111),
+        (LmsModel::Lms400, &settings.lms400),
+    ] {
+        if !s.enabled {
+            continue;
+        }
+        let emulated = emulated_mount(s);
+        match survey.calibration.scanner_of(model) {
+            Ok(Some((_, sc))) if sc.mount.is_none() => {}
+            Ok(Some((name, sc))) => {
+                let m = sc.mount.unwrap_or_default();
+                let same = |a: f64, b: f64| (a - b).abs() < 1e-6;
+                let (x, y, z) = (m.x_m, m.y_m, m.z_m);
+                let (r, p, w) = (m.roll_deg, m.pitch_deg, m.yaw_deg);
+                if !(same(x, 0.0)
+                    && same(y, emulated.y_m)
+                    && same(z, emulated.z_m)
+                    && same(r, emulated.roll_deg)
+                    && same(p, 0.0)
+                    && same(w, 0.0))
+                {
+                    warn!(
+                        "{}: calibration.{name} (x {x} m, y {y} m, z {z} m, roll {r}°, pitch \
+                         {p}°, yaw {w}°) differs from the emulated mount (y {} m, z {} m, roll \
+                         {}°): the run records the survey's",
+                        survey.path.display(),
+                        emulated.y_m,
+                        emulated.z_m,
+                        emulated.roll_deg
+                    );
+                }
+            }
+            Ok(None) => {}
             Err(e) => warn!("{}: {e}", survey.path.display()),
         }
     }

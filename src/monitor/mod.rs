@@ -9,7 +9,8 @@
 //! ```
 //! use roadscan::monitor::{Monitor, MonitorConfig};
 //! use roadscan::monitor::cartesian::PolarScan;
-//! let mut monitor = Monitor::new(MonitorConfig::default());
+//! let mount = roadscan::monitor::cartesian::mounting_from_roll(0.324, 2.3, 98.0);
+//! let mut monitor = Monitor::new(MonitorConfig::new(mount));
 //! let ranges = vec![0.0_f32; 541]; // no echo at all
 //! let scan = PolarScan { start_angle_deg: -45.0, step_deg: 0.5, ranges_m: &ranges, remission: &[] };
 //! assert!(monitor.process(&scan).ground.is_none());
@@ -57,15 +58,12 @@ pub struct MonitorConfig {
     pub spot: SpotConfig,
 }
 
-impl Default for MonitorConfig {
-    fn default() -> Self {
+impl MonitorConfig {
+    /// The monitor for an LMS111 mounted at `mounting` (from the calibration: the mount is
+    /// configuration, never a default), every threshold its documented default.
+    pub fn new(mounting: Mounting) -> Self {
         Self {
-            // The agreed default mount: samples/survey.toml = the emulator's (docs/mounting.md).
-            mounting: cartesian::mounting_from_roll(
-                crate::sim::settings::LMS111.y_m,
-                crate::sim::settings::LMS111.z_m,
-                crate::sim::settings::LMS111.roll_deg,
-            ),
+            mounting,
             vehicle_y_m: 0.0,
             ground: GroundConfig::default(),
             curbs: CurbConfig::default(),

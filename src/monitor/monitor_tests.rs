@@ -19,11 +19,8 @@ fn tunnel(extra: &[Seg]) -> Vec<Seg> {
 }
 
 fn monitor() -> Monitor {
-    Monitor::new(MonitorConfig {
-        mounting: MOUNT,
-        // The analytic caster samples the LMS111's spot as the emulator does.
-        ..MonitorConfig::default()
-    })
+    // The analytic caster samples the LMS111's spot as the emulator does.
+    Monitor::new(MonitorConfig::new(MOUNT))
 }
 
 fn run(m: &mut Monitor, segs: &[Seg], seed: u64) -> CrossSection {

@@ -23,10 +23,10 @@ pub struct SpotConfig {
     pub max_incidence_deg: f64,
 }
 
-/// The LMS111 per thesis eq. 3.1.
+/// The LMS111 per its data sheet (`sensors::lms::datasheet::LMS111`, thesis eq. 3.1).
 pub const LMS111_SPOT: SpotConfig = SpotConfig {
-    divergence_rad: 0.015,
-    exit_diameter_m: 0.008,
+    divergence_rad: crate::sensors::lms::datasheet::LMS111.divergence_rad,
+    exit_diameter_m: crate::sensors::lms::datasheet::LMS111.exit_diameter_mm / 1000.0,
     max_incidence_deg: 84.0,
 };
 

@@ -17,7 +17,7 @@ use crate::monitor::cartesian::{ScanPoint, Transform2};
 use crate::monitor::{Monitor, MonitorConfig};
 use crate::run::schema::{Event, EventKind};
 use crate::sensors::lms::client::Scan;
-use crate::survey::{scanner_mount, LmsModel, ScannerMount, SurveyFile};
+use crate::survey::{LmsModel, SurveyFile};
 
 /// Every n-th echo goes into the live view (541 LMS111 beams → 136 points).
 pub const LIVE_DECIMATION: usize = 4;
@@ -76,7 +76,8 @@ pub struct LiveView {
 
 struct LiveScanner {
     model: LmsModel,
-    from_scanner: Transform2,
+    /// `None`: the calibration gives no mount (no live view).
+    from_scanner: Option<Transform2>,
     last: Option<Instant>,
     view: LiveScan,
 }
@@ -84,42 +85,29 @@ struct LiveScanner {
 /// Monitor, alarm and latest scans, owned by [`Shared::live`].
 pub struct Live {
     scanners: Vec<LiveScanner>,
-    monitor: Monitor,
+    /// `None` without a calibrated LMS111.
+    monitor: Option<Monitor>,
     alarm: FadeAlarm,
     points: Vec<ScanPoint>,
     view: LiveView,
 }
 
-/// A scanner's mounting from `calibration.<name>` (`y_m`, `z_m`, `roll_deg`; docs/mounting.md).
-/// A survey without that table gets the agreed default mount of its model (the emulator's);
-/// a malformed one is logged and gets the default too (the recording itself goes on).
-pub fn mounting_from_calibration(survey: &SurveyFile, name: &str, model: LmsModel) -> Mounting {
-    let default = match model {
-        LmsModel::Lms111 => crate::sim::settings::LMS111,
-        LmsModel::Lms400 => crate::sim::settings::LMS400,
-    };
-    let default = ScannerMount {
-        y_m: default.y_m,
-        z_m: default.z_m,
-        roll_deg: default.roll_deg,
-    };
-    match scanner_mount(&survey.calibration_flat(), name) {
-        Ok(Some(m)) => m.mounting(),
-        Ok(None) => {
-            tracing::warn!(
-                "{}: no [calibration.{name}]; the default mount {default:?} (docs/mounting.md)",
-                survey.path.display()
-            );
-            default.mounting()
-        }
-        Err(e) => {
-            tracing::warn!(
-                "{}: {e}; the default mount {default:?}",
-                survey.path.display()
-            );
-            default.mounting()
-        }
+/// A scanner's mounting from the survey's calibration (`[calibration.<name>]`;
+/// docs/mounting.md); `None`, with a warning, when it gives none: that scanner's live view and
+/// (for the LMS111) the monitor stay off, the recording goes on.
+pub fn mounting_from_calibration(survey: &SurveyFile, name: &str) -> Option<Mounting> {
+    let mount = survey
+        .calibration
+        .scanners
+        .get(name)
+        .and_then(|s| s.mount);
+    if mount.is_none() {
+        tracing::warn!(
+            "{}: no mount in [calibration.{name}] (y_m, z_m, roll_deg): no live view of {name}",
+            survey.path.display()
+        );
     }
+    mount.map(|m| m.mounting())
 }
 
 fn mm(m: f64) -> i32 {
@@ -145,9 +133,9 @@ impl Live {
             .lms
             .iter()
             .map(|l| {
-                let m = mounting_from_calibration(survey, &l.name, l.model);
-                let from_scanner = vehicle_from_scanner(&m);
-                let (y, z) = from_scanner.origin();
+                let from_scanner =
+                    mounting_from_calibration(survey, &l.name).map(|m| vehicle_from_scanner(&m));
+                let (y, z) = from_scanner.map_or((0.0, 0.0), |t| t.origin());
                 LiveScanner {
                     model: l.model,
                     from_scanner,
@@ -171,14 +159,19 @@ impl Live {
                 .unwrap_or(FadeAlarmConfig::default().threshold),
             ..FadeAlarmConfig::default()
         };
-        let mut cfg = MonitorConfig::default();
-        if let Some(l) = s.lms.iter().find(|l| l.model == LmsModel::Lms111) {
-            cfg.mounting = mounting_from_calibration(survey, &l.name, l.model);
-        }
-        cfg.fade.flag_above = alarm_cfg.threshold;
+        let monitor = s
+            .lms
+            .iter()
+            .find(|l| l.model == LmsModel::Lms111)
+            .and_then(|l| survey.calibration.scanners.get(&l.name)?.mount)
+            .map(|m| {
+                let mut cfg = MonitorConfig::new(m.mounting());
+                cfg.fade.flag_above = alarm_cfg.threshold;
+                Monitor::new(cfg)
+            });
         Self {
             scanners,
-            monitor: Monitor::new(cfg),
+            monitor,
             alarm: FadeAlarm::new(alarm_cfg),
             points: Vec::new(),
             view: LiveView {
@@ -198,7 +191,7 @@ impl Live {
             .is_none_or(|t| at.saturating_duration_since(t) >= LIVE_REFRESH);
         match (sc.model, scan) {
             (LmsModel::Lms111, Scan::Lmd(data)) => {
-                let section = self.monitor.process_scan_data(data).ok()?;
+                let section = self.monitor.as_mut()?.process_scan_data(data).ok()?;
                 let hit = self.alarm.observe(&section.stripes);
                 if due {
                     sc.last = Some(at);
@@ -236,11 +229,15 @@ impl Live {
                     ranges_m: &ranges,
                     remission: if rem.len() == ranges.len() { &rem } else { &[] },
                 };
-                to_vehicle(&polar, &sc.from_scanner, &mut self.points);
+                let Some(from_scanner) = &sc.from_scanner else {
+                    return None;
+                };
+                to_vehicle(&polar, from_scanner, &mut self.points);
                 decimate(&self.points, &mut sc.view.points);
                 None
             }
             (_, Scan::Lms400(s)) if due => {
+                let from_scanner = sc.from_scanner?;
                 sc.last = Some(at);
                 self.points.clear();
                 for i in 0..s.len() {
@@ -248,7 +245,7 @@ impl Live {
                         continue;
                     };
                     let (sin, cos) = s.angle_deg(i).to_radians().sin_cos();
-                    let (y_m, z_m) = sc.from_scanner.apply(r * cos, r * sin);
+                    let (y_m, z_m) = from_scanner.apply(r * cos, r * sin);
                     let remission = s
                         .remissions
                         .get(i)

@@ -88,13 +88,9 @@ fn sensor_specs(survey: &SurveyFile) -> Vec<SensorSpec> {
     lms.chain(serial).collect()
 }
 
+/// The odometer's scale from the calibration (an integer `ticks_per_m = 50` as well).
 fn ticks_per_m(survey: &SurveyFile) -> Option<f64> {
-    survey
-        .survey
-        .calibration
-        .get("odometer")?
-        .get("ticks_per_m")?
-        .as_float()
+    survey.calibration.ticks_per_m()
 }
 
 /// Records until stopped; the run file is closed whole in every case but a kill.

@@ -17,7 +17,7 @@ use crate::run::schema::{
     OCTETS_ENCODING, TIMESYNC_TOPIC,
 };
 use crate::run::{ChannelId, ChannelSpec, Envelope, RunSender, RunSpec, RunWriter, WriterError};
-use crate::survey::{flatten_table, SurveyFile};
+use crate::survey::SurveyFile;
 use crate::timesync::ClockTracker;
 
 /// Host monotonic clock tied to UTC once, at start: log times never jump with NTP steps.
@@ -176,7 +176,7 @@ impl Shared {
             ),
             (
                 META_CALIBRATION.to_owned(),
-                flatten_table(&self.survey.survey.calibration),
+                self.survey.calibration.to_metadata(),
             ),
             (
                 META_SOFTWARE.to_owned(),

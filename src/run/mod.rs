@@ -2,7 +2,6 @@
 //! after a cut and summarised. [`schema`] is the contract every reader relies on.
 
 mod append_file;
-pub mod emulated;
 pub mod info;
 pub mod reader;
 pub mod recover;

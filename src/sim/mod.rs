@@ -9,6 +9,7 @@ pub mod noise;
 pub mod pacing;
 pub mod pty;
 pub mod raycast;
+pub mod run_file;
 pub mod scene;
 pub mod sensors;
 pub mod server;

@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::sensors::lms::datasheet::{LMS111 as DS111, LMS400 as DS400};
+
 use super::config::{FRAME_HEIGHT_M, LMS400_LATERAL_OFFSET_M, LMS400_VERTICAL_OFFSET_M};
 
 #[derive(Debug, Error)]
@@ -191,9 +193,8 @@ pub struct SimSettings {
     pub odometer: OdometerSettings,
 }
 
-/// LMS111 datasheet (LMS111-10100, SICK product page p109842): systematic ±30 mm,
-/// statistical 12 mm, working range 0.5–20 m, scanning range 18 m at 10 % remission (20 m at
-/// 90 %); beam divergence 15 mrad with an 8 mm exit spot [thesis eq. 3.1].
+/// The emulated LMS111: errors, spot and reach of its data sheet
+/// (`sensors::lms::datasheet::LMS111`), on the thesis' frame.
 pub const LMS111: ScannerSettings = ScannerSettings {
     enabled: true,
     y_m: LMS400_LATERAL_OFFSET_M / 2.0,
@@ -203,17 +204,17 @@ pub const LMS111: ScannerSettings = ScannerSettings {
     step_deg: 0.5,
     start_deg: -45.0,
     stop_deg: 225.0,
-    systematic_mm: 30.0,
-    sigma_mm: 12.0,
-    divergence_rad: 0.015,
-    exit_diameter_mm: 8.0,
-    min_range_m: 0.5,
-    max_range_m: 20.0,
-    range_at_10pct_m: Some(18.0),
+    systematic_mm: DS111.systematic_mm,
+    sigma_mm: DS111.sigma_mm,
+    divergence_rad: DS111.divergence_rad,
+    exit_diameter_mm: DS111.exit_diameter_mm,
+    min_range_m: DS111.min_range_m,
+    max_range_m: DS111.max_range_m,
+    range_at_10pct_m: DS111.range_at_10pct_m,
 };
 
-/// LMS400 (reference §7, thesis): systematic ±4 mm, statistical 3 mm, 0.7–3 m, 370 Hz at
-/// 0.25° over 55…125°. Its spot is millimetre-sized: no divergence modelled.
+/// The emulated LMS400: its data sheet (`sensors::lms::datasheet::LMS400`), 370 Hz at 0.25°
+/// over 55…125°.
 pub const LMS400: ScannerSettings = ScannerSettings {
     enabled: true,
     y_m: -LMS400_LATERAL_OFFSET_M / 2.0,
@@ -223,13 +224,13 @@ pub const LMS400: ScannerSettings = ScannerSettings {
     step_deg: 0.25,
     start_deg: 55.0,
     stop_deg: 125.0,
-    systematic_mm: 4.0,
-    sigma_mm: 3.0,
-    divergence_rad: 0.0,
-    exit_diameter_mm: 0.0,
-    min_range_m: 0.7,
-    max_range_m: 3.0,
-    range_at_10pct_m: None,
+    systematic_mm: DS400.systematic_mm,
+    sigma_mm: DS400.sigma_mm,
+    divergence_rad: DS400.divergence_rad,
+    exit_diameter_mm: DS400.exit_diameter_mm,
+    min_range_m: DS400.min_range_m,
+    max_range_m: DS400.max_range_m,
+    range_at_10pct_m: DS400.range_at_10pct_m,
 };
 
 impl Default for SimSettings {

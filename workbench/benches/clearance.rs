@@ -4,7 +4,7 @@
 //! The run: an 11 km two-lane road driven at 65 km/h (≈ 10 min), repeating every 1.1 km the
 //! shipped scenes' APB and tunnel (moore-park-tunnel), footbridge (pedestrian-bridge) and
 //! steel bridge (steel-bridge), emulated with `roadscan::sim::World` and written with
-//! `roadscan::run::emulated::write_world`. It is generated once and cached under
+//! `roadscan::sim::run_file::write_world`. It is generated once and cached under
 //! `target/roadscan-bench/` (the name carries a hash of the scene and emulator settings).
 //!
 //! Throughput is declared as the run's duration in ms, so criterion's `Kelem/s` figure *is*
@@ -130,7 +130,7 @@ fn long_run() -> PathBuf {
     let partial = run.with_extension("partial.mcap");
     let _ = std::fs::remove_file(&partial);
     eprintln!("generating {} (once)…", run.display());
-    roadscan::run::emulated::write_world(world, &partial, &scene_path).expect("write run");
+    roadscan::sim::run_file::write_world(world, &partial, &scene_path).expect("write run");
     std::fs::rename(&partial, &run).expect("cache run");
     run
 }

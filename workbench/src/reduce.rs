@@ -48,8 +48,8 @@ pub struct Batch {
     pub topics: Vec<String>,
     /// Messages of the run read up to the end of this batch (for progress).
     pub messages_read: u64,
-    /// The run's calibration (known from the first message on).
-    pub calibration: Calibration,
+    /// The run's calibration (known from the first message on; a batch is sent only then).
+    pub calibration: Option<Calibration>,
 }
 
 impl Batch {
@@ -136,12 +136,11 @@ pub struct Reduced {
 /// The road monitor as the calibration mounts it.
 pub fn monitor_config(cal: &Calibration) -> MonitorConfig {
     MonitorConfig {
-        mounting: cal.lms111,
         lanes: roadscan::monitor::lanes::LaneConfig {
             lane_width_m: cal.lane_width_m,
             ..Default::default()
         },
-        ..MonitorConfig::default()
+        ..MonitorConfig::new(cal.lms111)
     }
 }
 
@@ -210,7 +209,7 @@ fn correct_range(cal: &Calibration, scan: &mut ScanData) {
 /// known).
 pub fn reduce(batch: &Batch, cal: &Calibration, needs: Needs) -> Reduced {
     let mut monitor = Monitor::new(monitor_config(cal));
-    let lms400_transform = vehicle_from_scanner(&cal.lms400);
+    let lms400_transform = cal.lms400.map(|m| vehicle_from_scanner(&m));
     let mut table = BeamTable::default();
     let mut scan = ScanData::default();
     let mut r = Reduced::default();
@@ -267,7 +266,9 @@ pub fn reduce(batch: &Batch, cal: &Calibration, needs: Needs) -> Reduced {
             Source::Lms400 if needs.lms400 => match run_input::decode_lms400(bytes) {
                 Ok(s) => {
                     r.counts.lms400_scans += 1;
-                    let overhead = lms400_overhead(&s, &mut table, &lms400_transform);
+                    let overhead = lms400_transform
+                        .as_ref()
+                        .map_or_else(Vec::new, |t| lms400_overhead(&s, &mut table, t));
                     if !overhead.is_empty() {
                         r.lms400.push(Section400 {
                             t_ns: f.t_ns,
@@ -320,8 +321,9 @@ mod tests {
 
     #[test]
     fn the_beam_table_gives_algorithm_1_exactly() {
-        let cal = Calibration::default();
-        let t = vehicle_from_scanner(&cal.lms400);
+        let t = vehicle_from_scanner(&roadscan::monitor::cartesian::mounting_from_roll(
+            -0.324, 2.2665, 0.0,
+        ));
         let scan = Lms400Scan {
             distance_scaling: 1,
             start_angle_1e4deg: 550_000,

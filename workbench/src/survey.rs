@@ -245,7 +245,7 @@ pub fn collect_with(
 
 /// Reads and reduces the run at `path`, its calibration chosen by `choice` from the run's
 /// `roadscan.calibration` metadata (written before the first message by the recorder and the
-/// emulator), a survey file or the defaults (`CalibrationChoice::resolve`).
+/// emulator) or a survey file (`CalibrationChoice::resolve`).
 pub fn collect_run(path: &Path, choice: &CalibrationChoice) -> Result<Survey, RunInputError> {
     collect_run_with(path, choice, &CollectOptions::default())
 }
@@ -330,7 +330,7 @@ fn collect_inner(
                 if cal.is_none() {
                     match source.resolve(path, run_flat.as_ref()) {
                         Ok(c) => {
-                            batch.calibration = c;
+                            batch.calibration = Some(c);
                             cal = Some(c);
                         }
                         Err(e) => {
@@ -348,6 +348,13 @@ fn collect_inner(
                     }
                 };
                 let topic = u16::try_from(topic).unwrap_or(u16::MAX);
+                if f.source == Source::Lms400 && needs.lms400 && cal.is_some_and(|c| c.lms400.is_none())
+                {
+                    failed = Some(RunInputError::Calibration(Box::new(
+                        crate::calibration::CalibrationSourceError::NoLms400 { path: path.into() },
+                    )));
+                    return;
+                }
                 let skip = f.source == Source::Lms400 && !needs.lms400;
                 let bytes = if skip { &[][..] } else { f.data };
                 batch.push(f.source, f.t_ns, f.sequence, topic, bytes);
@@ -386,11 +393,14 @@ fn collect_inner(
             if pending.len() == group || (!open && !pending.is_empty()) {
                 let reduced: Vec<Reduced> = pending
                     .par_iter()
-                    .map(|b| reduce::reduce(b, &b.calibration, needs))
+                    .map(|b| match &b.calibration {
+                        Some(c) => reduce::reduce(b, c, needs),
+                        None => Reduced::default(),
+                    })
                     .collect();
                 let done = pending.last().map_or(0, |b| b.messages_read);
                 for (r, b) in reduced.into_iter().zip(&pending) {
-                    join.add(r, b.calibration.ticks_per_m);
+                    join.add(r, b.calibration.map_or(1.0, |c| c.ticks_per_m));
                 }
                 pending.clear();
                 if let Some(p) = progress {

@@ -20,7 +20,7 @@ fn calibrating_on_the_tunnel_recovers_the_true_range_bias() {
     let out =
         std::env::temp_dir().join(format!("roadscan-wb-calibrate-{}.mcap", std::process::id()));
     let _ = std::fs::remove_file(&out);
-    roadscan::run::emulated::write_world(world, &out, &scene_path).unwrap();
+    roadscan::sim::run_file::write_world(world, &out, &scene_path).unwrap();
     // The mount the run carries, as `roadscan-workbench calibrate RUN` takes it.
     let echoes = collect_echoes(&out, &CalibrationChoice::default()).unwrap();
     let _ = std::fs::remove_file(&out);

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use roadscan::iri::IriConfig;
 use roadscan::sim::settings::Facing;
 use roadscan::sim::{Scene, SimSettings, World};
+use roadscan_workbench::calibration::CalibrationChoice;
 use roadscan_workbench::wheel_path::{self, noise_floor, Config};
 
 fn scene_path(name: &str) -> PathBuf {
@@ -28,7 +29,7 @@ fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> O
         (from_m, to_m),
         noise,
         None,
-        Config::default(),
+        |c| c,
     )
     .0
 }
@@ -40,7 +41,7 @@ fn emulate_with(
     (from_m, to_m): (f64, f64),
     noise: f64,
     lms400_hz: Option<f64>,
-    base: Config,
+    base: fn(Config) -> Config,
 ) -> (Outcome, Vec<wheel_path::ScannedProfile>) {
     emulate_cut(name, segments, (from_m, to_m), noise, lms400_hz, base, None)
 }
@@ -52,7 +53,7 @@ fn emulate_cut(
     (from_m, to_m): (f64, f64),
     noise: f64,
     lms400_hz: Option<f64>,
-    base: Config,
+    base: fn(Config) -> Config,
     cut_s: Option<(f64, f64)>,
 ) -> (Outcome, Vec<wheel_path::ScannedProfile>) {
     let path = scene_path(name);
@@ -76,7 +77,7 @@ fn emulate_cut(
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let run = dir.join("run.mcap");
-    roadscan::run::emulated::write_world(world, &run, &path).unwrap();
+    roadscan::sim::run_file::write_world(world, &run, &path).unwrap();
     let mut input = wheel_path::read(&run).unwrap();
     if let Some((a, b)) = cut_s {
         let t0 = input.scans[0].t_ns;
@@ -86,9 +87,11 @@ fn emulate_cut(
         });
     }
     // The emulated vehicle starts with its frame centre half a wheelbase into the route.
+    // The mount and odometer scale the run's calibration records (the emulated ones).
+    let from_run = Config::for_run(&run, &input, &CalibrationChoice::default()).unwrap();
     let cfg = Config {
         start_m: wheelbase / 2.0,
-        ..base
+        ..base(from_run)
     };
     let profiles = wheel_path::extract(&input, &cfg).unwrap();
     let t = truth.iri.unwrap();
@@ -166,9 +169,9 @@ fn gravel_track() {
 /// IRI still holds within 5 %.
 #[test]
 fn gravel_track_at_the_thesis_scan_spacing() {
-    let cfg = Config {
+    let cfg = |c| Config {
         interval_m: 0.1,
-        ..Config::default()
+        ..c
     };
     let (o, _) = emulate_with("gravel-track", 1, (20.0, 90.0), 1.0, Some(60.0), cfg);
     assert!((0.13..0.15).contains(&o.spacing_m), "{}", o.spacing_m);
@@ -185,7 +188,7 @@ fn a_scan_gap_splits_the_profile() {
         (20.0, 110.0),
         1.0,
         None,
-        Config::default(),
+        |c| c,
         Some((10.0, 11.0)),
     );
     for p in &profiles {
@@ -234,7 +237,7 @@ fn the_iri_verb_reads_a_run() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let run = dir.join("run.mcap");
-    roadscan::run::emulated::write_world(world, &run, &path).unwrap();
+    roadscan::sim::run_file::write_world(world, &run, &path).unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_roadscan-workbench"))
         .args(["iri", "--json", "--origin", "1.5"])
         .arg(&run)

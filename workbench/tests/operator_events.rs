@@ -146,7 +146,7 @@ fn marked_survey(tag: &str) -> (Survey, Value, Vec<u64>, f64) {
     );
     let _ = std::fs::remove_file(&plain);
     let _ = std::fs::remove_file(&marked);
-    roadscan::run::emulated::write_world(world, &plain, &scene_path).unwrap();
+    roadscan::sim::run_file::write_world(world, &plain, &scene_path).unwrap();
     let times: Vec<u64> = MARKS.iter().map(|m| time_at(&truth, m.0)).collect();
     let events = MARKS
         .iter()

@@ -37,7 +37,7 @@ fn emulated_run(tag: &str) -> (PathBuf, Value) {
     let truth = serde_json::to_value(world.truth()).unwrap();
     let run = tmp(&format!("{tag}.mcap"));
     let _ = std::fs::remove_file(&run);
-    roadscan::run::emulated::write_world(world, &run, &scene_path).unwrap();
+    roadscan::sim::run_file::write_world(world, &run, &scene_path).unwrap();
     (run, truth)
 }
 

@@ -24,7 +24,7 @@ fn run_of(scene: &str, tag: &str) -> std::path::PathBuf {
         std::process::id()
     ));
     let _ = std::fs::remove_file(&run);
-    roadscan::run::emulated::write_world(world, &run, &scene_path).unwrap();
+    roadscan::sim::run_file::write_world(world, &run, &scene_path).unwrap();
     run
 }
 

@@ -20,6 +20,7 @@
 pub mod client;
 pub mod command;
 pub mod config;
+pub mod datasheet;
 pub mod device;
 pub mod framing;
 pub mod header;

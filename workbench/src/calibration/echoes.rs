@@ -81,7 +81,7 @@ pub fn collect_echoes(path: &Path, choice: &CalibrationChoice) -> Result<Echoes,
 
 fn push(p: &mut Pending, cal: &Calibration, input: Input<'_>) {
     let t111 = vehicle_from_scanner(&cal.lms111);
-    let t400 = vehicle_from_scanner(&cal.lms400);
+    let t400 = cal.lms400.map(|m| vehicle_from_scanner(&m));
     let (oy, oz) = t111.origin();
     match input {
         Input::Lms111 { t_ns, scan } => {
@@ -121,6 +121,9 @@ fn push(p: &mut Pending, cal: &Calibration, input: Input<'_>) {
             }
         }
         Input::Lms400 { t_ns, scan } => {
+            let Some(t400) = &t400 else {
+                return;
+            };
             p.ranges.clear();
             let scale = f64::from(scan.distance_scaling) / LMS400_DISTANCE_SCALING_PER_M;
             p.ranges.extend(
@@ -134,7 +137,7 @@ fn push(p: &mut Pending, cal: &Calibration, input: Input<'_>) {
                 ranges_m: &p.ranges,
                 remission: &[],
             };
-            to_vehicle(&polar, &t400, &mut p.points);
+            to_vehicle(&polar, t400, &mut p.points);
             let pts: Vec<RefPoint> = p
                 .points
                 .iter()

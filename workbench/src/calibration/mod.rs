@@ -1,8 +1,9 @@
 //! The vehicle's calibration as the analyses need it: scanner mounts, odometer scale, datasheet
 //! errors and lane defaults. The mount is configuration, never code (DESIGN.md): it comes from
-//! the run's `roadscan.calibration` metadata (the survey file's `[calibration]`, flattened by
-//! the recorder and the emulator), or from a survey file, and only as a last resort from the
-//! documented defaults below (= `samples/survey.toml` = the emulator's mount; docs/mounting.md).
+//! the run's `roadscan.calibration` record (`roadscan::calibration`, written by the recorder
+//! and the emulator) or from a survey file (`--survey FILE`, over the run's); the scanners are
+//! found by model (the cross-section scanner is the LMS111, the precise one the LMS400),
+//! whatever the survey names them. There is no default mount.
 
 pub mod echoes;
 pub mod range_bias;
@@ -10,18 +11,11 @@ pub mod range_bias;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use roadscan::calibration::{Calibration as Record, CalibrationError};
 use roadscan::monitor::cartesian::Mounting;
-use roadscan::sim::settings::{ScannerSettings, LMS111, LMS400};
-use roadscan::survey::{calibration_number, scanner_mount, CalibrationError, ScannerMount};
-use roadscan::survey::{SurveyError, SurveyFile};
+use roadscan::survey::{LmsModel, SurveyError, SurveyFile};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
-
-/// Metadata key of the odometer scale inside `roadscan.calibration`.
-pub const TICKS_PER_M_KEY: &str = "odometer.ticks_per_m";
-/// Survey names of the two scanners' calibration tables.
-pub const LMS111_KEY: &str = "lms111";
-pub const LMS400_KEY: &str = "lms400";
 
 /// Sensor errors from the datasheets, used for uncertainties.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -32,93 +26,104 @@ pub struct ScannerErrors {
     pub sigma_mm: f64,
 }
 
-/// Mounting and sensor constants of the vehicle. [`Default`] is the agreed mount of
-/// docs/mounting.md (the thesis' integrated sensors frame 2.3 m up; LMS111 at y = +0.324 m
-/// rolled 98° so its blind sector faces the left; LMS400 648 mm to its right, 33.5 mm lower,
-/// looking up), used only when neither the run nor a survey file gives one.
+impl ScannerErrors {
+    /// The errors of `model`'s data sheet (`roadscan::sensors::lms::datasheet`).
+    pub fn of(model: LmsModel) -> Self {
+        let d = model.datasheet();
+        Self {
+            systematic_mm: d.systematic_mm,
+            sigma_mm: d.sigma_mm,
+        }
+    }
+}
+
+/// Nominal lane width, m (Austroads: 3.5 m).
+pub const LANE_WIDTH_M: f64 = 3.5;
+/// Sealed shoulder between the left border and the first lane when no kerb is seen, m.
+pub const LEFT_SHOULDER_M: f64 = 0.3;
+
+/// Mounting and sensor constants of the vehicle, from its calibration record.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
+    /// The LMS111 (cross-section scanner): every road analysis needs it.
     pub lms111: Mounting,
-    pub lms400: Mounting,
+    /// The LMS400; `None` when the calibration has none (its scans are then an error for the
+    /// analyses that read them).
+    pub lms400: Option<Mounting>,
     /// Odometer ticks per metre.
     pub ticks_per_m: f64,
-    /// LMS111: ±30 mm systematic, 12 mm statistical [LMS111 datasheet, thesis §3.7].
+    /// LMS111: ±30 mm systematic, 12 mm statistical [its data sheet, thesis §3.7].
     pub lms111_errors: ScannerErrors,
-    /// LMS400: ±4 mm systematic, 3 mm statistical [LMS400 datasheet, thesis §3.7].
+    /// LMS400: ±4 mm systematic, 3 mm statistical [its data sheet, thesis §3.7].
     pub lms400_errors: ScannerErrors,
-    /// Nominal lane width, m (Austroads: 3.5 m).
+    /// Nominal lane width, m.
     pub lane_width_m: f64,
     /// Sealed shoulder between the left border and the first lane when no kerb is seen, m.
     pub left_shoulder_m: f64,
-    /// The LMS111's measured range bias per beam angle (`[calibration.lms111.range_bias]`),
+    /// The LMS111's measured range bias per beam angle (`[calibration.<name>.range_bias]`),
     /// subtracted from every LMS111 range before it becomes a point.
     #[serde(skip)]
     pub lms111_range_bias: Option<range_bias::RangeBias>,
 }
 
-fn default_mount(s: &ScannerSettings) -> Mounting {
-    ScannerMount {
-        y_m: s.y_m,
-        z_m: s.z_m,
-        roll_deg: s.roll_deg,
-    }
-    .mounting()
-}
-
-impl Default for Calibration {
-    fn default() -> Self {
+impl Calibration {
+    /// A calibration with the LMS111 at `lms111`, no LMS400, and `ticks_per_m`; data-sheet
+    /// errors and lane defaults.
+    pub fn new(lms111: Mounting, ticks_per_m: f64) -> Self {
         Self {
-            lms111: default_mount(&LMS111),
-            lms400: default_mount(&LMS400),
-            ticks_per_m: 50.0,
-            lms111_errors: ScannerErrors {
-                systematic_mm: 30.0,
-                sigma_mm: 12.0,
-            },
-            lms400_errors: ScannerErrors {
-                systematic_mm: 4.0,
-                sigma_mm: 3.0,
-            },
-            lane_width_m: 3.5,
-            left_shoulder_m: 0.3,
+            lms111,
+            lms400: None,
+            ticks_per_m,
+            lms111_errors: ScannerErrors::of(LmsModel::Lms111),
+            lms400_errors: ScannerErrors::of(LmsModel::Lms400),
+            lane_width_m: LANE_WIDTH_M,
+            left_shoulder_m: LEFT_SHOULDER_M,
             lms111_range_bias: None,
         }
     }
-}
 
-impl Calibration {
-    /// `base` with every mount and scale that flattened calibration key/values (`lms111.y_m =
-    /// "0.324"`, as in `roadscan.calibration`) give; keys it does not know are left alone.
-    pub fn overlay_flat(
-        base: Calibration,
-        flat: &BTreeMap<String, String>,
-    ) -> Result<Calibration, CalibrationError> {
-        let mut cal = base;
-        if let Some(m) = scanner_mount(flat, LMS111_KEY)? {
-            cal.lms111 = m.mounting();
-        }
-        if let Some(m) = scanner_mount(flat, LMS400_KEY)? {
-            cal.lms400 = m.mounting();
-        }
-        if let Some(t) = calibration_number(flat, TICKS_PER_M_KEY)? {
-            if t <= 0.0 {
+    /// What the analyses need of a calibration record: the LMS111's mount (an error naming
+    /// the key without it), the LMS400's if there is one, the odometer scale (`ticks_per_m`
+    /// over the record's), the LMS111's range bias.
+    pub fn from_record(record: &Record, ticks_per_m: Option<f64>) -> Result<Self, CalibrationError> {
+        let (name111, m111) = record.scanner_mount(LmsModel::Lms111)?;
+        let lms400 = match record.scanner_of(LmsModel::Lms400)? {
+            Some(_) => Some(record.scanner_mount(LmsModel::Lms400)?.1.mounting()),
+            None => None,
+        };
+        let ticks = match ticks_per_m.or(record.ticks_per_m()) {
+            Some(t) if t.is_finite() && t > 0.0 => t,
+            Some(t) => {
                 return Err(CalibrationError::Malformed {
-                    key: TICKS_PER_M_KEY.into(),
+                    key: "odometer.ticks_per_m".into(),
                     expected: "a positive number",
                     got: t.to_string(),
-                });
+                })
             }
-            cal.ticks_per_m = t;
-        }
-        if let Some(b) =
-            range_bias::RangeBias::from_metadata(flat).map_err(|e| CalibrationError::Malformed {
-                key: e.key().to_owned(),
-                expected: "a range-bias table (roadscan-workbench calibrate)",
-                got: e.to_string(),
-            })?
-        {
-            cal.lms111_range_bias = Some(b);
-        }
+            None => {
+                return Err(CalibrationError::Missing {
+                    key: "odometer.ticks_per_m".into(),
+                    why: "the odometer's wheel ticks per metre (or --ticks-per-m)",
+                })
+            }
+        };
+        let mut cal = Calibration::new(m111.mounting(), ticks);
+        cal.lms400 = lms400;
+        let key = format!("{name111}.range_bias");
+        cal.lms111_range_bias = record
+            .scanners
+            .get(name111)
+            .and_then(|s| s.range_bias.as_ref())
+            .map(|t| {
+                range_bias::RangeBias::new(&t.angles_deg, &t.bias_mm).map_err(|e| {
+                    CalibrationError::Malformed {
+                        key: key.clone(),
+                        expected: "a range-bias table (roadscan-workbench calibrate)",
+                        got: e.to_string(),
+                    }
+                })
+            })
+            .transpose()?;
         Ok(cal)
     }
 }
@@ -138,15 +143,24 @@ pub enum CalibrationSourceError {
         path: PathBuf,
         source: CalibrationError,
     },
+    #[error(
+        "{path}: no roadscan.calibration metadata (where the scanners sit): give the \
+         vehicle's survey file with --survey FILE"
+    )]
+    NoCalibration { path: PathBuf },
+    #[error(
+        "{path}: the run has LMS400 scans but its calibration no scanner of model lms400 \
+         ([calibration.<name>] with model = \"lms400\" and its mount)"
+    )]
+    NoLms400 { path: PathBuf },
 }
 
 /// How a run's calibration is chosen (the workbench's run arguments).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CalibrationChoice {
-    /// A survey file's `[calibration]`: used for runs without calibration metadata, and over
-    /// the run's own when `survey_overrides` is set (`--survey FILE`).
-    pub survey: Option<Calibration>,
-    pub survey_overrides: bool,
+    /// `--survey FILE`: that file's calibration record, over the run's; and the file, for
+    /// messages.
+    pub survey: Option<(PathBuf, Record)>,
     /// Explicit values (`--ticks-per-m`, `--lane-width`), over everything else.
     pub ticks_per_m: Option<f64>,
     pub lane_width_m: Option<f64>,
@@ -156,46 +170,45 @@ impl CalibrationChoice {
     /// `--survey FILE`: that file's calibration, over the run's.
     pub fn from_survey_file(path: &Path) -> Result<Self, CalibrationSourceError> {
         let file = SurveyFile::load(path)?;
-        let cal = Calibration::overlay_flat(Calibration::default(), &file.calibration_flat())
-            .map_err(|source| CalibrationSourceError::SurveyCalibration {
-                path: path.into(),
-                source,
-            })?;
         Ok(Self {
-            survey: Some(cal),
-            survey_overrides: true,
+            survey: Some((path.into(), file.calibration)),
             ..Self::default()
         })
     }
 
-    /// The calibration of the run at `run` whose `roadscan.calibration` metadata is
-    /// `run_flat` (`None`: the run has none).
+    /// The calibration record of the run at `run`, whose `roadscan.calibration` metadata is
+    /// `run_meta` (`None`: it has none): the survey's when given, else the run's.
+    pub fn record(
+        &self,
+        run: &Path,
+        run_meta: Option<&BTreeMap<String, String>>,
+    ) -> Result<(PathBuf, Record), CalibrationSourceError> {
+        match (&self.survey, run_meta) {
+            (Some(s), _) => Ok(s.clone()),
+            (None, Some(meta)) => Record::from_metadata(meta)
+                .map(|r| (run.into(), r))
+                .map_err(|source| CalibrationSourceError::Run {
+                    path: run.into(),
+                    source,
+                }),
+            (None, None) => Err(CalibrationSourceError::NoCalibration { path: run.into() }),
+        }
+    }
+
+    /// The analyses' calibration of the run at `run` (see [`CalibrationChoice::record`]).
     pub fn resolve(
         &self,
         run: &Path,
-        run_flat: Option<&BTreeMap<String, String>>,
+        run_meta: Option<&BTreeMap<String, String>>,
     ) -> Result<Calibration, CalibrationSourceError> {
-        let mut cal =
-            match (self.survey, run_flat) {
-                (Some(s), _) if self.survey_overrides => s,
-                (_, Some(flat)) => Calibration::overlay_flat(Calibration::default(), flat)
-                    .map_err(|source| CalibrationSourceError::Run {
-                        path: run.into(),
-                        source,
-                    })?,
-                (Some(s), None) => s,
-                (None, None) => {
-                    tracing::warn!(
-                        "{}: no roadscan.calibration metadata and no --survey: the default mount \
-                     of docs/mounting.md",
-                        run.display()
-                    );
-                    Calibration::default()
-                }
-            };
-        if let Some(t) = self.ticks_per_m {
-            cal.ticks_per_m = t;
-        }
+        let (from, record) = self.record(run, run_meta)?;
+        let mut cal = Calibration::from_record(&record, self.ticks_per_m).map_err(|source| {
+            if self.survey.is_some() {
+                CalibrationSourceError::SurveyCalibration { path: from, source }
+            } else {
+                CalibrationSourceError::Run { path: from, source }
+            }
+        })?;
         if let Some(w) = self.lane_width_m {
             cal.lane_width_m = w;
         }
@@ -215,109 +228,86 @@ mod tests {
             .collect()
     }
 
-    fn same(a: &Calibration, b: &Calibration) -> bool {
-        let m = |a: &Mounting, b: &Mounting| {
-            (a.lateral_m - b.lateral_m).abs() < 1e-9
-                && (a.height_m - b.height_m).abs() < 1e-9
-                && (a.rotation_deg - b.rotation_deg).abs() < 1e-9
-                && a.mirrored == b.mirrored
+    const ROOF: &str = "[[lms]]\nname = 'roof'\nmodel = 'lms111'\naddress = 'sim'\n\
+                        [[lms]]\nname = 'under'\nmodel = 'lms400'\naddress = 'sim'\n\
+                        [calibration.roof]\ny_m = 0.5\nz_m = 2\nroll_deg = 90\n\
+                        [calibration.under]\ny_m = -0.5\nz_m = 1.9\nroll_deg = 180\n\
+                        [calibration.odometer]\nticks_per_m = 40\n";
+
+    #[test]
+    fn scanners_are_found_by_model_whatever_their_name() {
+        let f = SurveyFile::from_text("v.toml".into(), ROOF.into()).unwrap();
+        let meta = f.calibration.to_metadata();
+        let cal = CalibrationChoice::default()
+            .resolve(Path::new("r.mcap"), Some(&meta))
+            .unwrap();
+        let t = vehicle_from_scanner(&cal.lms111);
+        // Rolled 90° about +x: device 0° (the right end of the fan) points straight down.
+        assert!((t.beam_direction_deg(0.0) - 270.0).abs() < 1e-9);
+        assert_eq!(t.origin(), (0.5, 2.0));
+        let down = vehicle_from_scanner(&cal.lms400.unwrap());
+        assert!((down.beam_direction_deg(90.0) - 270.0).abs() < 1e-9);
+        assert_eq!(cal.ticks_per_m, 40.0);
+        let over = CalibrationChoice {
+            ticks_per_m: Some(55.0),
+            ..Default::default()
         };
-        m(&a.lms111, &b.lms111) && m(&a.lms400, &b.lms400) && a.ticks_per_m == b.ticks_per_m
+        assert_eq!(over.resolve(Path::new("r"), Some(&meta)).unwrap().ticks_per_m, 55.0);
     }
 
     #[test]
-    fn the_default_lms111_looks_down_at_device_8_deg_and_its_blind_sector_left() {
-        let t = vehicle_from_scanner(&Calibration::default().lms111);
-        // Rolled 98° about +x: device 8° straight down, the blind sector's centre (270°) 8°
-        // above the vehicle's left (docs/mounting.md).
-        assert!((t.beam_direction_deg(8.0) - 270.0).abs() < 1e-9);
-        assert!((t.beam_direction_deg(270.0) - 8.0).abs() < 1e-9);
-        let up = vehicle_from_scanner(&Calibration::default().lms400);
-        assert!((up.beam_direction_deg(90.0) - 90.0).abs() < 1e-9);
-        let (y, z) = up.origin();
-        assert!((y + 0.324).abs() < 1e-12 && (z - 2.2665).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_run_metadata_gives_mount_and_scale_and_a_bad_value_names_run_and_key() {
+    fn a_missing_or_bad_mount_names_run_and_key() {
         let run = Path::new("r.mcap");
-        let meta = flat(&[
+        let err = |meta: &BTreeMap<String, String>| {
+            CalibrationChoice::default()
+                .resolve(run, Some(meta))
+                .unwrap_err()
+                .to_string()
+        };
+        let old = flat(&[
             ("lms111.y_m", "0.5"),
             ("lms111.z_m", "2.0"),
             ("lms111.roll_deg", "90.0"),
             ("lms111.range_bias.angles_deg", "[180.0, 181.0]"),
             ("lms111.range_bias.bias_mm", "[1.0, 3.0]"),
-            ("odometer.ticks_per_m", "40.0"),
+            ("odometer.ticks_per_m", "40"),
         ]);
-        let cal = CalibrationChoice::default()
-            .resolve(run, Some(&meta))
-            .unwrap();
+        let cal = CalibrationChoice::default().resolve(run, Some(&old)).unwrap();
         let bias = cal.lms111_range_bias.unwrap().bias_m(180.5).unwrap();
         assert!((bias - 0.002).abs() < 1e-9, "{bias}");
-        let mut lone = meta.clone();
+        assert_eq!(cal.lms400, None);
+        let mut lone = old.clone();
         lone.remove("lms111.range_bias.angles_deg");
-        let err = CalibrationChoice::default()
-            .resolve(run, Some(&lone))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.contains("r.mcap") && err.contains("lms111.range_bias.bias_mm"),
-            "{err}"
-        );
-        assert_eq!(cal.lms111.lateral_m, 0.5);
-        assert_eq!(cal.lms111.rotation_deg, 270.0);
-        assert_eq!(cal.ticks_per_m, 40.0);
-        assert_eq!(cal.lms400, Calibration::default().lms400);
-        let over = CalibrationChoice {
-            ticks_per_m: Some(55.0),
-            ..Default::default()
-        };
-        assert_eq!(over.resolve(run, Some(&meta)).unwrap().ticks_per_m, 55.0);
-        let bad = flat(&[
-            ("lms400.y_m", "left"),
-            ("lms400.z_m", "2"),
-            ("lms400.roll_deg", "0"),
-        ]);
+        let e = err(&lone);
+        assert!(e.contains("r.mcap") && e.contains("lms111.range_bias.angles_deg"), "{e}");
+        let mut bad = old.clone();
+        bad.insert("lms111.y_m".into(), "left".into());
+        let e = err(&bad);
+        assert!(e.contains("r.mcap") && e.contains("calibration.lms111.y_m"), "{e}");
+        let e = err(&flat(&[("odometer.ticks_per_m", "40")]));
+        assert!(e.contains("lms111"), "{e}");
+        let mut no_ticks = old.clone();
+        no_ticks.remove("odometer.ticks_per_m");
+        assert!(err(&no_ticks).contains("ticks_per_m"));
         let e = CalibrationChoice::default()
-            .resolve(run, Some(&bad))
+            .resolve(run, None)
             .unwrap_err()
             .to_string();
-        assert!(
-            e.contains("r.mcap") && e.contains("calibration.lms400.y_m"),
-            "{e}"
-        );
-        let zero = flat(&[("odometer.ticks_per_m", "0")]);
-        assert!(CalibrationChoice::default()
-            .resolve(run, Some(&zero))
-            .is_err());
+        assert!(e.contains("r.mcap") && e.contains("--survey"), "{e}");
     }
 
     #[test]
-    fn a_survey_file_fills_in_or_overrides_and_defaults_are_the_last_resort() {
+    fn a_survey_file_overrides_the_run() {
         let run = Path::new("r.mcap");
         let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/survey.toml");
         let choice = CalibrationChoice::from_survey_file(&sample).unwrap();
-        let meta = flat(&[
-            ("lms111.y_m", "0"),
-            ("lms111.z_m", "2"),
-            ("lms111.roll_deg", "0"),
-        ]);
+        let meta = SurveyFile::from_text("v.toml".into(), ROOF.into())
+            .unwrap()
+            .calibration
+            .to_metadata();
         let cal = choice.resolve(run, Some(&meta)).unwrap();
-        assert!(
-            same(&cal, &Calibration::default()),
-            "the sample survey is the default mount"
-        );
-        let fill = CalibrationChoice {
-            survey_overrides: false,
-            ..choice
-        };
-        assert_eq!(fill.resolve(run, Some(&meta)).unwrap().lms111.height_m, 2.0);
-        assert!(same(
-            &fill.resolve(run, None).unwrap(),
-            &Calibration::default()
-        ));
-        let none = CalibrationChoice::default().resolve(run, None).unwrap();
-        assert_eq!(none, Calibration::default());
+        assert_eq!(cal.lms111.height_m, 2.3);
+        assert_eq!(choice.resolve(run, None).unwrap(), cal);
         let missing = CalibrationChoice::from_survey_file(Path::new("nope.toml")).unwrap_err();
         assert!(missing.to_string().contains("nope.toml"), "{missing}");
     }

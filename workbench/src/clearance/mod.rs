@@ -381,7 +381,12 @@ fn above_road(pts: &[OverheadPoint], line: Option<RoadLine>) -> Vec<OverheadPoin
 pub fn clearance(survey: &Survey, required_m: Option<f64>) -> Vec<StructureClearance> {
     let cal = &survey.calibration;
     let all: Vec<&Section> = survey.sections.iter().collect();
-    let road = layout(&all, cal.lane_width_m, cal.left_shoulder_m);
+    let road = layout(
+        &all,
+        cal.lane_width_m,
+        cal.left_shoulder_m,
+        cal.lms111.height_m,
+    );
     let (left_y, right_y) = (
         road.lanes.first().map_or(0.0, |l| l.0) + DETECT_MARGIN_M,
         road.lanes.last().map_or(0.0, |l| l.1) - DETECT_MARGIN_M,
@@ -420,7 +425,12 @@ fn structure_clearance(
             })
         })
         .collect();
-    let lay: LaneLayout = layout(&near, cal.lane_width_m, cal.left_shoulder_m);
+    let lay: LaneLayout = layout(
+        &near,
+        cal.lane_width_m,
+        cal.left_shoulder_m,
+        cal.lms111.height_m,
+    );
     let roads = RoadReference::new(&near, ROAD_GAP_M);
     let sigma111 = cal.lms111_errors.sigma_mm / 1000.0;
     let sigma400 = cal.lms400_errors.sigma_mm / 1000.0;

@@ -86,15 +86,13 @@ pub struct Args {
     /// line), repeatable; default left:0.85:0.15 and right:-0.85:0.15.
     #[arg(long, value_name = "NAME:OFFSET:WIDTH", value_parser = super::iri_run::parse_path)]
     pub path: Vec<roadscan_workbench::wheel_path::PathSpec>,
-    /// Run input: LMS400 optical centre left of the vehicle centre line, m (calibration).
-    #[arg(long, value_name = "M", default_value_t = -0.324, allow_hyphen_values = true)]
-    pub lms400_y: f64,
-    /// Run input: LMS400 optical centre above the road at rest, m (calibration).
-    #[arg(long, value_name = "M", default_value_t = 2.2665)]
-    pub lms400_z: f64,
-    /// Run input: odometer ticks per metre (calibration).
-    #[arg(long, value_name = "N", default_value_t = 50.0)]
-    pub ticks_per_m: f64,
+    /// Run input: survey file whose [calibration] (the LMS400's mount, the odometer's scale)
+    /// replaces the run's roadscan.calibration record.
+    #[arg(long, value_name = "FILE")]
+    pub survey: Option<PathBuf>,
+    /// Run input: odometer ticks per metre, over the calibration's.
+    #[arg(long, value_name = "N")]
+    pub ticks_per_m: Option<f64>,
     /// Run input: longest stretch without points interpolated, m; longer gaps split the profile.
     #[arg(long, value_name = "M", default_value_t = 0.3)]
     pub max_gap: f64,

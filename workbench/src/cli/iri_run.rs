@@ -8,7 +8,8 @@ use anyhow::Context as _;
 use serde::Serialize;
 
 use roadscan_workbench::iri::{self, IriConfig, LeadIn};
-use roadscan_workbench::wheel_path::{self, Config, Mount, PathSpec};
+use roadscan_workbench::calibration::CalibrationChoice;
+use roadscan_workbench::wheel_path::{self, Config, PathSpec};
 
 use super::iri::Args;
 
@@ -65,21 +66,22 @@ pub fn parse_path(s: &str) -> Result<PathSpec, String> {
     })
 }
 
-/// The configuration the run arguments describe.
-pub fn config(args: &Args) -> Config {
-    let mut cfg = Config::default();
+/// The configuration of the run `input` read from `args.profile`: its calibration (or
+/// `--survey`'s), the run arguments over it.
+pub fn config(args: &Args, input: &wheel_path::RoughnessInput) -> anyhow::Result<Config> {
+    let mut choice = match &args.survey {
+        Some(p) => CalibrationChoice::from_survey_file(p)?,
+        None => CalibrationChoice::default(),
+    };
+    choice.ticks_per_m = args.ticks_per_m;
+    let mut cfg = Config::for_run(&args.profile, input, &choice)?;
     if !args.path.is_empty() {
         cfg.paths = args.path.clone();
     }
-    cfg.mount = Mount {
-        y_m: args.lms400_y,
-        z_m: args.lms400_z,
-    };
     cfg.interval_m = args.interval.unwrap_or(cfg.interval_m);
-    cfg.ticks_per_m = args.ticks_per_m;
     cfg.start_m = args.origin.unwrap_or(0.0);
     cfg.max_gap_m = args.max_gap;
-    cfg
+    Ok(cfg)
 }
 
 /// Reads the run and computes the report.
@@ -90,7 +92,7 @@ pub fn analyse(args: &Args) -> anyhow::Result<RunReport> {
         args.segment
     );
     let input = wheel_path::read(&args.profile)?;
-    let cfg = config(args);
+    let cfg = config(args, &input)?;
     let profiles = wheel_path::extract(&input, &cfg)
         .with_context(|| format!("{}: wheel-path profiles", args.profile.display()))?;
     if profiles.iter().all(|p| p.pieces.is_empty()) {
@@ -100,8 +102,7 @@ pub fn analyse(args: &Args) -> anyhow::Result<RunReport> {
             .collect();
         anyhow::bail!(
             "{}: no wheel-path profile of at least {} m (dropouts per path: {}); the LMS400 must \
-             face the road (emulator: --settings samples/sim-roughness.toml) and --lms400-y/-z \
-             match its mounting",
+             face the road and its calibrated mount match where it sits",
             args.profile.display(),
             cfg.min_piece_m,
             dropouts.join(", ")

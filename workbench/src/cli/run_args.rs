@@ -8,11 +8,12 @@ use roadscan_workbench::survey::{collect_run_with, CollectOptions, Survey};
 
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
-    /// Run file (.mcap). Its roadscan.calibration metadata gives the scanner mounts and the
-    /// odometer scale (docs/mounting.md).
+    /// Run file (.mcap). Its roadscan.calibration record gives the scanner mounts (found by
+    /// model: the LMS111 and the LMS400, whatever their names) and the odometer scale
+    /// (docs/mounting.md).
     pub run: PathBuf,
     /// Survey file whose [calibration] replaces the run's (for runs recorded without one, or
-    /// to correct it); without either, the documented default mount (with a warning).
+    /// to correct it).
     #[arg(long, value_name = "FILE")]
     pub survey: Option<PathBuf>,
     /// Nominal lane width, m (default 3.5).

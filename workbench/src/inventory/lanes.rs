@@ -27,10 +27,12 @@ const MIN_LINE_RUN_M: f64 = 6.0;
 /// Narrowest lane, m (Austroads' narrowest traffic lane is 2.8 m; narrower gaps are
 /// shoulders or the space between a line and its kerb).
 const MIN_LANE_M: f64 = 2.5;
-/// LMS111 reach: 18 m at 10 % remission, ∝ √ρ [LMS111-10100 datasheet]; the road's end
-/// seen inside this share of the reach for its reflectivity is a real edge, not the reach
-/// limit.
-const REACH_AT_10PCT_M: f64 = 18.0;
+/// LMS111 reach at 10 % remission, ∝ √ρ [its data sheet]; the road's end seen inside
+/// [`EDGE_INSIDE_REACH`] of the reach for its reflectivity is a real edge, not the reach limit.
+const REACH_AT_10PCT_M: f64 = match roadscan::sensors::lms::datasheet::LMS111.range_at_10pct_m {
+    Some(r) => r,
+    None => f64::INFINITY,
+};
 const EDGE_INSIDE_REACH: f64 = 0.8;
 
 /// Where a lane boundary comes from.
@@ -176,14 +178,21 @@ fn road_edge(sections: &[&Section], left: bool, height_m: f64) -> Option<f64> {
     (range < EDGE_INSIDE_REACH * reach).then_some(y)
 }
 
-/// The lane layout over `sections`, lines found in them.
-pub fn layout(sections: &[&Section], lane_width_m: f64, left_shoulder_m: f64) -> LaneLayout {
+/// The lane layout over `sections`, lines found in them; `scanner_height_m` is the LMS111's
+/// height above the road (its calibrated mount: where its reach ends on a level road).
+pub fn layout(
+    sections: &[&Section],
+    lane_width_m: f64,
+    left_shoulder_m: f64,
+    scanner_height_m: f64,
+) -> LaneLayout {
     layout_with(
         sections,
         &recurring_lines(sections),
         &[],
         lane_width_m,
         left_shoulder_m,
+        scanner_height_m,
     )
 }
 
@@ -195,8 +204,8 @@ pub fn layout_with(
     predicted_y_m: &[f64],
     lane_width_m: f64,
     left_shoulder_m: f64,
+    height_m: f64,
 ) -> LaneLayout {
-    let height_m = 2.3;
     let mut lefts = Vec::new();
     let mut rights = Vec::new();
     for s in sections {
@@ -383,7 +392,7 @@ mod tests {
         // Austroads 3.3 m lanes, edge lines 0.6 m off the kerbs (urban-street's layout).
         let secs = road(&[1.65, -1.65, -4.95], (-5.55, 2.25));
         let refs: Vec<&Section> = secs.iter().collect();
-        let lay = layout(&refs, 3.5, 0.3);
+        let lay = layout(&refs, 3.5, 0.3, 2.3);
         assert_eq!(lay.lanes.len(), 2, "{lay:?}");
         assert_eq!(lay.vehicle_lane, 0);
         assert_eq!(lay.left_border, Evidence::Boundary);
@@ -396,7 +405,7 @@ mod tests {
         // Edge lines 6 m apart, no separator: two 3 m lanes (concrete-car-park).
         let secs = road(&[3.0, -3.0], (-3.3, 3.3));
         let refs: Vec<&Section> = secs.iter().collect();
-        let lay = layout(&refs, 3.5, 0.3);
+        let lay = layout(&refs, 3.5, 0.3, 2.3);
         assert_eq!(lay.lanes.len(), 2, "{lay:?}");
         assert_eq!(lay.evidence[0], (Evidence::Line, Evidence::Predicted));
         // A legend (3 m of paint) is no line.

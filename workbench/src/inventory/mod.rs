@@ -141,7 +141,12 @@ pub fn inventory(survey: &Survey, fade: &FadeConfig) -> Inventory {
 pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
     let cal = &survey.calibration;
     let all: Vec<_> = survey.sections.iter().collect();
-    let whole = lanes::layout(&all, cal.lane_width_m, cal.left_shoulder_m);
+    let whole = lanes::layout(
+        &all,
+        cal.lane_width_m,
+        cal.left_shoulder_m,
+        cal.lms111.height_m,
+    );
     let whole_lines = whole.lines_y_m.clone();
     let chain = chainage::border_chainage(survey, cfg.start_chainage_m, whole.left_border_y_m);
     let end = chain.iter().flatten().fold(0.0, |a: f64, &b| a.max(b));
@@ -200,6 +205,7 @@ pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
             &predicted,
             cal.lane_width_m,
             cal.left_shoulder_m,
+            cal.lms111.height_m,
         );
         let mut curbs = Vec::new();
         for (side, pick) in [("left", true), ("right", false)] {

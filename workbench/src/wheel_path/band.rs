@@ -1,20 +1,14 @@
 //! Scan beams to points in the level cross-section and their average over a wheel path's band.
 //!
-//! Frames (vehicle x forward, y left, z up; README of samples/scenes): a down-facing LMS400
-//! turned 180° about x has its device 90° beam straight down, and device angle θ points at
-//! `(y, z) = (r cos θ, −r sin θ)` from its optical centre. The body rolls by φ (left side up
+//! Frames (vehicle x forward, y left, z up; README of samples/scenes; docs/mounting.md): the
+//! scanner's calibrated mount turns device angle θ into a body-frame point (a down-facing
+//! LMS400 turned 180° about x has its device 90° beam straight down, θ at
+//! `(y, z) = (r cos θ, −r sin θ)` from its optical centre). The body rolls by φ (left side up
 //! positive) about the reference point (road under the frame centre, plus heave), so a body
 //! point `(y_b, z_b)` sits at `(y_b cos φ − z_b sin φ, y_b sin φ + z_b cos φ)` in the level
 //! frame that moves with the vehicle.
 
-/// Where the scanner sits on the vehicle (mounting from the calibration, never from code).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mount {
-    /// Optical centre left of the vehicle centre line, m.
-    pub y_m: f64,
-    /// Optical centre above the road at rest, m.
-    pub z_m: f64,
-}
+use roadscan::monitor::cartesian::Transform2;
 
 /// A band along the road in which the points are averaged into one profile line.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,9 +21,15 @@ pub struct PathSpec {
 }
 
 /// The road point a beam hit, in the level frame relative to the reference point, m.
-pub fn beam_point(range_m: f64, device_deg: f64, mount: Mount, roll_rad: f64) -> (f64, f64) {
+/// `from_scanner` is the scanner's calibrated mount (`vehicle_from_scanner`).
+pub fn beam_point(
+    range_m: f64,
+    device_deg: f64,
+    from_scanner: &Transform2,
+    roll_rad: f64,
+) -> (f64, f64) {
     let (st, ct) = device_deg.to_radians().sin_cos();
-    let (yb, zb) = (mount.y_m + range_m * ct, mount.z_m - range_m * st);
+    let (yb, zb) = from_scanner.apply(range_m * ct, range_m * st);
     let (sr, cr) = roll_rad.sin_cos();
     (yb * cr - zb * sr, yb * sr + zb * cr)
 }
@@ -54,18 +54,22 @@ pub fn band_average(points: &[(f64, f64)], path: &PathSpec, min_points: usize) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use roadscan::monitor::cartesian::{mounting_from_roll, vehicle_from_scanner};
 
-    const MOUNT: Mount = Mount {
-        y_m: -0.324,
-        z_m: 2.2665,
-    };
+    /// A down-facing LMS400 on the thesis frame.
+    const Y_M: f64 = -0.324;
+    const Z_M: f64 = 2.2665;
+
+    fn down() -> Transform2 {
+        vehicle_from_scanner(&mounting_from_roll(Y_M, Z_M, 180.0))
+    }
 
     #[test]
     fn the_90_degree_beam_hits_the_road_straight_below() {
-        let (y, z) = beam_point(2.2665, 90.0, MOUNT, 0.0);
+        let (y, z) = beam_point(2.2665, 90.0, &down(), 0.0);
         assert!((y + 0.324).abs() < 1e-12 && z.abs() < 1e-12);
         // 45° to the left over a flat road at rest: range h·√2, hit h to the left.
-        let (y, z) = beam_point(2.2665 * 2f64.sqrt(), 45.0, MOUNT, 0.0);
+        let (y, z) = beam_point(2.2665 * 2f64.sqrt(), 45.0, &down(), 0.0);
         assert!((y - (2.2665 - 0.324)).abs() < 1e-12 && z.abs() < 1e-9);
     }
 
@@ -75,8 +79,8 @@ mod tests {
         // at R(φ)·(y, z); a beam that hits the road at level height 0 must come back at 0.
         let phi: f64 = 0.02;
         let (sy, sz) = (
-            MOUNT.y_m * phi.cos() - MOUNT.z_m * phi.sin(),
-            MOUNT.y_m * phi.sin() + MOUNT.z_m * phi.cos(),
+            Y_M * phi.cos() - Z_M * phi.sin(),
+            Y_M * phi.sin() + Z_M * phi.cos(),
         );
         for device in [60.0f64, 90.0, 120.0] {
             // Beam direction in the level frame: (cos θ, −sin θ) rotated by φ.
@@ -86,7 +90,7 @@ mod tests {
                 t.cos() * phi.sin() - t.sin() * phi.cos(),
             );
             let r = -sz / dz;
-            let (y, z) = beam_point(r, device, MOUNT, phi);
+            let (y, z) = beam_point(r, device, &down(), phi);
             assert!(z.abs() < 1e-12, "{device}: {z}");
             assert!((y - (sy + r * dy)).abs() < 1e-12);
         }

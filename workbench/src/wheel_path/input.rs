@@ -77,6 +77,8 @@ pub struct RoughnessInput {
     pub decode_failures: u64,
     /// The run ended with its footer.
     pub complete: bool,
+    /// The run's `roadscan.calibration` record, if it has one.
+    pub calibration: Option<std::collections::BTreeMap<String, String>>,
 }
 
 fn sensor_of(channel: &ChannelInfo) -> Option<SensorKind> {
@@ -100,6 +102,12 @@ fn sensor_of(channel: &ChannelInfo) -> Option<SensorKind> {
 pub fn read(path: &Path) -> Result<RoughnessInput, InputError> {
     let mut input = RoughnessInput::default();
     let outcome = read_run(path, |item| {
+        if let RunItem::Metadata { name, metadata } = &item {
+            if *name == roadscan::run::schema::META_CALIBRATION && input.calibration.is_none() {
+                input.calibration = Some((*metadata).clone());
+            }
+            return;
+        }
         let RunItem::Message {
             channel,
             log_time_ns,

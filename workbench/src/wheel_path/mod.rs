@@ -13,11 +13,17 @@ pub mod motion;
 pub mod noise_floor;
 pub mod resample;
 
+use std::path::Path;
+
 use roadscan::iri::{self, IriConfig};
+use roadscan::monitor::cartesian::{vehicle_from_scanner, Mounting};
+use roadscan::survey::LmsModel;
+
+use crate::calibration::{CalibrationChoice, CalibrationSourceError};
 use roadscan::sensors::odo::counter_line::ticks_between;
 use thiserror::Error;
 
-pub use band::{Mount, PathSpec};
+pub use band::PathSpec;
 pub use input::{read, RoughnessInput};
 pub use resample::{Gap, Piece};
 
@@ -28,6 +34,19 @@ pub enum WheelPathError {
         field: &'static str,
         expected: &'static str,
         got: f64,
+    },
+    #[error(transparent)]
+    Calibration(#[from] CalibrationSourceError),
+    #[error(
+        "{path}: the LMS400 (calibration.{name}: roll {roll_deg}°) faces up, so it measured \
+         the structure overhead, not the road: no roughness profile from this run. A roughness \
+         survey turns the LMS400 over to face down (roll_deg = 180, samples/survey-roughness.toml; \
+         emulator: --settings samples/sim-roughness.toml --survey samples/survey-roughness.toml)"
+    )]
+    NotFacingTheRoad {
+        path: std::path::PathBuf,
+        name: String,
+        roll_deg: f64,
     },
     #[error("the odometer never moved ({lines} lines): no distance for the scans")]
     NoDistance { lines: usize },
@@ -42,7 +61,8 @@ pub enum WheelPathError {
 /// How profiles are taken from the scans.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
-    pub mount: Mount,
+    /// The profiling LMS400's mount (from the calibration, never from code).
+    pub mount: Mounting,
     pub paths: Vec<PathSpec>,
     /// Fewer beams than this inside a band make the scan a dropout for that path.
     pub min_points: usize,
@@ -66,14 +86,58 @@ pub struct Config {
 pub const DEFAULT_PATH_OFFSET_M: f64 = 0.85;
 pub const DEFAULT_PATH_WIDTH_M: f64 = 0.15;
 
-impl Default for Config {
-    fn default() -> Self {
+/// The profiling scanner faces the road when its central beam (device 90°) points within
+/// this of straight down, degrees (the LMS400's 70° fan then reaches both wheel paths).
+pub const MAX_TILT_FROM_DOWN_DEG: f64 = 45.0;
+
+impl Config {
+    /// The run's (or `--survey`'s) calibration as `choice` picks it: the LMS400's mount and
+    /// the odometer's scale; refuses an LMS400 that does not face the road.
+    pub fn for_run(
+        path: &Path,
+        input: &RoughnessInput,
+        choice: &CalibrationChoice,
+    ) -> Result<Config, WheelPathError> {
+        let (from, record) = choice.record(path, input.calibration.as_ref())?;
+        let bad = |source| {
+            if choice.survey.is_some() {
+                CalibrationSourceError::SurveyCalibration {
+                    path: from.clone(),
+                    source,
+                }
+            } else {
+                CalibrationSourceError::Run {
+                    path: from.clone(),
+                    source,
+                }
+            }
+        };
+        let (name, mount) = record.scanner_mount(LmsModel::Lms400).map_err(bad)?;
+        if !mount.faces_down(90.0, MAX_TILT_FROM_DOWN_DEG) {
+            return Err(WheelPathError::NotFacingTheRoad {
+                path: path.into(),
+                name: name.to_owned(),
+                roll_deg: mount.roll_deg,
+            });
+        }
+        let ticks_per_m = match choice.ticks_per_m.or(record.ticks_per_m()) {
+            Some(t) => t,
+            None => {
+                return Err(bad(roadscan::calibration::CalibrationError::Missing {
+                    key: "odometer.ticks_per_m".into(),
+                    why: "the odometer's wheel ticks per metre",
+                })
+                .into())
+            }
+        };
+        Ok(Config::new(mount.mounting(), ticks_per_m))
+    }
+
+    /// Profiles from an LMS400 mounted at `mount`, the odometer at `ticks_per_m`; the
+    /// documented wheel paths and intervals.
+    pub fn new(mount: Mounting, ticks_per_m: f64) -> Self {
         Self {
-            // The emulator's LMS400 on the thesis frame (roadscan::sim::SimSettings defaults).
-            mount: Mount {
-                y_m: -0.324,
-                z_m: 2.2665,
-            },
+            mount,
             paths: vec![
                 PathSpec {
                     name: "left".into(),
@@ -89,7 +153,7 @@ impl Default for Config {
             min_points: 3,
             interval_m: 0.05,
             max_gap_m: 0.3,
-            ticks_per_m: 50.0,
+            ticks_per_m,
             start_m: 0.0,
             roll_tau_s: 0.5,
             min_piece_m: 12.0,
@@ -166,6 +230,7 @@ pub fn extract(
     let body = motion::body_motion(&input.imu, cfg.roll_tau_s);
     let mut lines: Vec<Vec<(f64, Option<f64>)>> = vec![Vec::new(); cfg.paths.len()];
     let mut points = Vec::new();
+    let from_scanner = vehicle_from_scanner(&cfg.mount);
     for scan in &input.scans {
         let (Some(x), Some((roll, height))) = (interpolate(&track, scan.t_ns), body.at(scan.t_ns))
         else {
@@ -177,7 +242,7 @@ pub fn extract(
             let (y, z) = band::beam_point(
                 r,
                 scan.start_deg + i as f64 * scan.step_deg,
-                cfg.mount,
+                &from_scanner,
                 roll,
             );
             Some((y, z + height))

@@ -61,7 +61,7 @@ pub fn survey_of(world: World, scene_path: &Path, tag: &str) -> Survey {
         std::process::id()
     ));
     let _ = std::fs::remove_file(&out);
-    roadscan::run::emulated::write_world(world, &out, scene_path).unwrap();
+    roadscan::sim::run_file::write_world(world, &out, scene_path).unwrap();
     let survey = collect_run(&out, &CalibrationChoice::default()).unwrap();
     let _ = std::fs::remove_file(&out);
     survey

@@ -1,0 +1,428 @@
+//! The run live recording of an emulated scene would produce, written faster than real
+//! time: the [`World`]'s wire bytes go through the same splitter, stamps and single writer
+//! as `roadscan record`, with the simulated time as receive time, and the calibration the
+//! emulator emulated (or the survey's) as the run's one `roadscan.calibration` record.
+//!
+//! It lives with the emulator: it needs the emulator and the recorder, and the product
+//! (recorder, run reader, analyses) must not need the emulator.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::sensors::lms::{Device, Ripple};
+use super::settings::{ScannerSettings, SimSettings};
+use super::world::SimSensor;
+use super::World;
+use crate::calibration::{
+    Calibration, Mount, Odometer, OdometerSource, RangeBiasTable, Scanner,
+};
+use crate::record::split::{Piece, Splitter};
+use crate::run::schema::{
+    self, Event, EventKind, Protocol, SensorKind, EVENTS_TOPIC, JSON_ENCODING, META_CALIBRATION,
+    META_ROUTE, META_SOFTWARE, META_SURVEY, OCTETS_ENCODING, TIMESYNC_TOPIC,
+};
+use crate::run::stamp;
+use crate::run::writer::{ChannelSpec, Envelope, RunSpec, RunWriter, WriterError, WriterSummary};
+use crate::sensors::gps::nmea::UtcDate;
+use crate::survey::{LmsModel, SerialKind, SurveyFile};
+use crate::timesync::{ClockTracker, Unwrapper};
+
+/// What the run names the emulated sensors when no survey names them.
+const EMULATOR_SURVEY_NAME: &str = "emulator (no survey)";
+
+/// The sensors of `samples/survey.toml`, as the emulator presents them (default names).
+const SENSORS: [(SimSensor, &str, SensorKind, Protocol, bool); 5] = [
+    (
+        SimSensor::Lms111,
+        "lms111",
+        SensorKind::Lms111,
+        Protocol::ColaB,
+        false,
+    ),
+    (
+        SimSensor::Lms400,
+        "lms400",
+        SensorKind::Lms400,
+        Protocol::ColaB,
+        false,
+    ),
+    (SimSensor::Gps, "gps", SensorKind::Gps, Protocol::Nmea, true),
+    (
+        SimSensor::Imu,
+        "imu",
+        SensorKind::Imu,
+        Protocol::Mtdata2,
+        true,
+    ),
+    (
+        SimSensor::Odometer,
+        "odometer",
+        SensorKind::Odometer,
+        Protocol::CounterLine,
+        true,
+    ),
+];
+/// Simulated seconds between `/timesync` records (as live: once a second).
+const TIMESYNC_EVERY_NS: u64 = 1_000_000_000;
+/// LMDscandata's µs counter modulus.
+const LMS_CLOCK_MODULUS_US: u64 = 1 << 32;
+
+/// Range-bias table entries of the emulated units, degrees apart.
+const BIAS_TABLE_STEP_DEG: f64 = 1.0;
+
+/// The range bias an emulated unit has (its ripple after `noise_scale`), tabulated over its
+/// field as `roadscan-workbench calibrate` would measure it with a perfect reference.
+fn emulated_range_bias(device: Device, s: &ScannerSettings, noise_scale: f64) -> RangeBiasTable {
+    let ripple = Ripple::of_unit(device, s.systematic_mm);
+    let n = ((s.stop_deg - s.start_deg) / BIAS_TABLE_STEP_DEG).floor().max(0.0) as usize;
+    let n = n.min(crate::calibration::MAX_RANGE_BIAS_ENTRIES - 1);
+    let angles_deg: Vec<f64> = (0..=n)
+        .map(|i| s.start_deg + i as f64 * BIAS_TABLE_STEP_DEG)
+        .collect();
+    let bias_mm = angles_deg
+        .iter()
+        .map(|&a| noise_scale * ripple.at_m(a) * 1000.0)
+        .collect();
+    RangeBiasTable {
+        angles_deg,
+        bias_mm,
+    }
+}
+
+/// The scanner the emulator emulates for `model`: its mount and its unit's range bias.
+fn emulated_scanner(settings: &SimSettings, model: LmsModel) -> Scanner {
+    let (device, s) = match model {
+        LmsModel::Lms111 => (Device::Lms111, &settings.lms111),
+        LmsModel::Lms400 => (Device::Lms400, &settings.lms400),
+    };
+    Scanner {
+        model,
+        mount: Some(emulated_mount(s)),
+        range_bias: Some(emulated_range_bias(device, s, settings.noise_scale)),
+    }
+}
+
+/// Where the emulated scanner sits (the emulator models the cross-section: x, pitch, yaw 0).
+pub fn emulated_mount(s: &ScannerSettings) -> Mount {
+    Mount {
+        y_m: s.y_m,
+        z_m: s.z_m,
+        roll_deg: s.roll_deg,
+        ..Mount::default()
+    }
+}
+
+/// The calibration the emulator emulates with `settings`, its sensors named as in
+/// `samples/survey.toml`: the scanners' mounts and range bias, the odometer's nominal scale
+/// (its emulated scale error is left for a calibration to find).
+pub fn emulated_calibration(settings: &SimSettings) -> Calibration {
+    let mut cal = Calibration::default();
+    for (name, model, enabled) in [
+        ("lms111", LmsModel::Lms111, settings.lms111.enabled),
+        ("lms400", LmsModel::Lms400, settings.lms400.enabled),
+    ] {
+        if enabled {
+            cal.scanners
+                .insert(name.to_owned(), emulated_scanner(settings, model));
+        }
+    }
+    if settings.odometer.enabled {
+        cal.odometer = Some(Odometer {
+            sensor: "odometer".into(),
+            source: Some(OdometerSource::CounterLine),
+            ticks_per_m: settings.odometer.ticks_per_m,
+        });
+    }
+    cal
+}
+
+/// `survey`'s calibration over what was emulated: its mounts and scales as it gives them (the
+/// run records the survey's), the emulated unit's range bias and mount where it gives none, an
+/// emulated sensor it does not list under its default name.
+fn survey_calibration(survey: &SurveyFile, settings: &SimSettings) -> Calibration {
+    let mut cal = survey.calibration.clone();
+    for (model, enabled) in [
+        (LmsModel::Lms111, settings.lms111.enabled),
+        (LmsModel::Lms400, settings.lms400.enabled),
+    ] {
+        if !enabled {
+            continue;
+        }
+        let emulated = emulated_scanner(settings, model);
+        let name = survey
+            .survey
+            .lms
+            .iter()
+            .find(|l| l.model == model)
+            .map_or_else(|| model.name().to_owned(), |l| l.name.clone());
+        let s = cal.scanners.entry(name).or_insert(Scanner {
+            model,
+            mount: None,
+            range_bias: None,
+        });
+        s.mount = s.mount.or(emulated.mount);
+        if s.range_bias.is_none() {
+            s.range_bias = emulated.range_bias;
+        }
+    }
+    if cal.odometer.is_none() {
+        cal.odometer = emulated_calibration(settings).odometer;
+    }
+    cal
+}
+
+/// Writes the whole route of `world` to `out` (never an existing file), its calibration the
+/// one emulated ([`emulated_calibration`]), its sensors named as in `samples/survey.toml`.
+pub fn write_world(
+    world: World,
+    out: &Path,
+    scene_path: &Path,
+) -> Result<WriterSummary, WriterError> {
+    let calibration = emulated_calibration(&world.model().settings);
+    let names = SENSORS.map(|s| s.1.to_owned());
+    write_run(world, out, scene_path, EMULATOR_SURVEY_NAME, &names, &calibration)
+}
+
+/// [`write_world`] as recorded with `survey`: its sensor names (the first of each model or
+/// kind) and its calibration (with the emulated range bias where it gives none).
+pub fn write_world_with_survey(
+    world: World,
+    out: &Path,
+    scene_path: &Path,
+    survey: &SurveyFile,
+) -> Result<WriterSummary, WriterError> {
+    let calibration = survey_calibration(survey, &world.model().settings);
+    let s = &survey.survey;
+    let names = SENSORS.map(|(sensor, default, ..)| {
+        let lms = |m: LmsModel| s.lms.iter().find(|l| l.model == m).map(|l| l.name.clone());
+        let serial = |k: SerialKind| s.serial.iter().find(|c| c.kind == k).map(|c| c.name.clone());
+        match sensor {
+            SimSensor::Lms111 => lms(LmsModel::Lms111),
+            SimSensor::Lms400 => lms(LmsModel::Lms400),
+            SimSensor::Gps => serial(SerialKind::Gps),
+            SimSensor::Imu => serial(SerialKind::Imu),
+            SimSensor::Odometer => serial(SerialKind::Odometer),
+        }
+        .unwrap_or_else(|| default.to_owned())
+    });
+    let name = survey.path.display().to_string();
+    write_run(world, out, scene_path, &name, &names, &calibration)
+}
+
+fn write_run(
+    mut world: World,
+    out: &Path,
+    scene_path: &Path,
+    survey_name: &str,
+    names: &[String; SENSORS.len()],
+    calibration: &Calibration,
+) -> Result<WriterSummary, WriterError> {
+    let mut channels = Vec::new();
+    let cfg = world.model().settings;
+    for ((sensor, _, kind, protocol, serial), name) in SENSORS.into_iter().zip(names) {
+        let rate_hz = match sensor {
+            SimSensor::Lms111 => cfg.lms111.rate_hz,
+            SimSensor::Lms400 => cfg.lms400.rate_hz,
+            SimSensor::Gps => cfg.gps.rate_hz,
+            SimSensor::Imu => cfg.imu.rate_hz,
+            SimSensor::Odometer => cfg.odometer.line_rate_hz,
+        };
+        channels.push(ChannelSpec {
+            topic: schema::sensor_topic(name),
+            encoding: protocol.encoding().into(),
+            metadata: schema::sensor_channel_metadata(kind, protocol, "emulator", Some(rate_hz)),
+        });
+        if serial {
+            channels.push(ChannelSpec {
+                topic: schema::unframed_topic(name),
+                encoding: OCTETS_ENCODING.into(),
+                metadata: BTreeMap::new(),
+            });
+        }
+    }
+    for topic in [EVENTS_TOPIC, TIMESYNC_TOPIC] {
+        channels.push(ChannelSpec {
+            topic: topic.into(),
+            encoding: JSON_ENCODING.into(),
+            metadata: BTreeMap::new(),
+        });
+    }
+    let one = |k: &str, v: String| BTreeMap::from([(k.to_owned(), v)]);
+    let scene_text = std::fs::read_to_string(scene_path).unwrap_or_default();
+    let mut survey = one("scene", scene_path.display().to_string());
+    survey.insert("scene_toml".into(), scene_text);
+    survey.insert("path".into(), survey_name.to_owned());
+    let spec = RunSpec {
+        channels,
+        metadata: vec![
+            (META_SURVEY.into(), survey),
+            (META_CALIBRATION.into(), calibration.to_metadata()),
+            (
+                META_SOFTWARE.into(),
+                BTreeMap::from([
+                    ("name".to_owned(), "roadscan sim".to_owned()),
+                    ("version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
+                    ("profile".to_owned(), schema::PROFILE.to_owned()),
+                ]),
+            ),
+            (
+                META_ROUTE.into(),
+                one("name", world.model().scene.name.clone()),
+            ),
+        ],
+        max_bytes: None,
+        sync: false,
+    };
+    let writer = RunWriter::create(out, spec)?;
+    let tx = writer.sender();
+    let ids: Vec<_> = SENSORS
+        .iter()
+        .zip(names)
+        .map(|((_, _, _, _, serial), name)| {
+            let raw = writer.channel(&schema::sensor_topic(name))?;
+            let junk = if *serial {
+                Some(writer.channel(&schema::unframed_topic(name))?)
+            } else {
+                None
+            };
+            Ok((raw, junk))
+        })
+        .collect::<Result<_, WriterError>>()?;
+    let events = writer.channel(EVENTS_TOPIC)?;
+    let timesync = writer.channel(TIMESYNC_TOPIC)?;
+    let mut splitters: Vec<Splitter> = SENSORS.iter().map(|s| Splitter::new(s.3)).collect();
+    let mut trackers: Vec<ClockTracker> = names.iter().map(|n| ClockTracker::new(n)).collect();
+    let mut date: Option<UtcDate> = None;
+    let mut lms_clock = Unwrapper::default();
+    let mut next_sync_ns = None::<u64>;
+    let json = |t: u64, v: &serde_json::Value, ch| Envelope {
+        channel: ch,
+        log_time_ns: t,
+        publish_time_ns: t,
+        data: serde_json::to_vec(v).unwrap_or_default(),
+    };
+    let mut first = true;
+    while let Some(msg) = world.next() {
+        let t = msg.t_ns;
+        if first {
+            let e = Event::new(EventKind::RunStart, "emulated run");
+            tx.record(json(
+                t,
+                &serde_json::to_value(&e).unwrap_or_default(),
+                events,
+            ))?;
+            first = false;
+        }
+        let Some(i) = SENSORS.iter().position(|s| s.0 == msg.sensor) else {
+            continue;
+        };
+        let Some(&(raw, junk)) = ids.get(i) else {
+            continue;
+        };
+        let pieces = match SENSORS.get(i) {
+            Some((_, _, _, _, true)) => splitters
+                .get_mut(i)
+                .map_or(Vec::new(), |s| s.push(&msg.bytes)),
+            _ => vec![Piece::Frame(msg.bytes)],
+        };
+        for piece in pieces {
+            match piece {
+                Piece::Frame(bytes) => {
+                    let sensor_ns = match msg.sensor {
+                        SimSensor::Lms111 | SimSensor::Lms400 => stamp::lms(&bytes)
+                            .sensor_clock_ns
+                            .map(|ns| lms_clock.unwrap(ns / 1000, LMS_CLOCK_MODULUS_US) * 1000),
+                        SimSensor::Imu => stamp::mtdata2(&bytes).sensor_clock_ns,
+                        _ if bytes.starts_with(&[0xB5, 0x62]) => stamp::ubx(&bytes).sensor_clock_ns,
+                        _ => {
+                            let s = stamp::nmea_line(&bytes, &mut date);
+                            s.utc_ns.or(s.sensor_clock_ns)
+                        }
+                    };
+                    if let (Some(ns), Some(tr)) = (sensor_ns, trackers.get_mut(i)) {
+                        tr.add(i128::from(ns), i128::from(t));
+                    }
+                    tx.record(Envelope {
+                        channel: raw,
+                        log_time_ns: t,
+                        publish_time_ns: sensor_ns.unwrap_or(t),
+                        data: bytes,
+                    })?;
+                }
+                Piece::Unframed(bytes) => {
+                    if let Some(junk) = junk {
+                        tx.record(Envelope {
+                            channel: junk,
+                            log_time_ns: t,
+                            publish_time_ns: t,
+                            data: bytes,
+                        })?;
+                    }
+                }
+            }
+        }
+        let due = *next_sync_ns.get_or_insert(t + TIMESYNC_EVERY_NS);
+        if t >= due {
+            next_sync_ns = Some(due + TIMESYNC_EVERY_NS);
+            for tr in trackers.iter().filter(|tr| tr.fit().is_some()) {
+                let v = serde_json::to_value(tr.estimate(i128::from(t))).unwrap_or_default();
+                tx.record(json(t, &v, timesync))?;
+            }
+        }
+    }
+    writer.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sample_surveys_mount_the_scanners_as_the_emulator_does() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let rough = SimSettings::load(&root.join("samples/sim-roughness.toml")).unwrap();
+        for (survey, settings) in [
+            ("samples/survey.toml", SimSettings::default()),
+            ("samples/survey-roughness.toml", rough),
+        ] {
+            let f = SurveyFile::load(&root.join(survey)).unwrap();
+            for (model, s) in [
+                (LmsModel::Lms111, &settings.lms111),
+                (LmsModel::Lms400, &settings.lms400),
+            ] {
+                let (_, m) = f.calibration.scanner_mount(model).unwrap();
+                assert_eq!(m, emulated_mount(s), "{survey} {model:?}");
+            }
+            assert_eq!(
+                f.calibration.ticks_per_m(),
+                Some(settings.odometer.ticks_per_m)
+            );
+            // A real vehicle's survey carries no emulated unit's range bias.
+            assert!(f.calibration.scanners.values().all(|s| s.range_bias.is_none()));
+        }
+        assert_eq!(
+            SurveyFile::load(&root.join("samples/survey.toml")).unwrap().text,
+            crate::survey::SAMPLE_SURVEY_TOML
+        );
+    }
+
+    #[test]
+    fn the_emulated_calibration_is_what_was_emulated() {
+        let mut settings = SimSettings {
+            noise_scale: 2.0,
+            ..SimSettings::default()
+        };
+        settings.lms400.roll_deg = 180.0;
+        let cal = emulated_calibration(&settings);
+        let (name, m) = cal.scanner_mount(LmsModel::Lms400).unwrap();
+        assert_eq!((name, m.roll_deg), ("lms400", 180.0));
+        let t = cal.scanners["lms111"].range_bias.clone().unwrap();
+        let ripple = Ripple::of_unit(Device::Lms111, settings.lms111.systematic_mm);
+        for (a, b) in t.angles_deg.iter().zip(&t.bias_mm) {
+            assert!((b - 2.0 * ripple.at_m(*a) * 1000.0).abs() < 1e-9);
+        }
+        assert_eq!(t.angles_deg.first(), Some(&settings.lms111.start_deg));
+        assert_eq!(t.angles_deg.last(), Some(&settings.lms111.stop_deg));
+        t.validate("lms111.range_bias").unwrap();
+    }
+}
