@@ -391,7 +391,17 @@ mod tests {
                 (LmsModel::Lms400, &settings.lms400),
             ] {
                 let (_, m) = f.calibration.scanner_mount(model).unwrap();
-                assert_eq!(m, emulated_mount(s), "{survey} {model:?}");
+                let e = emulated_mount(s);
+                let same = |a: f64, b: f64| (a - b).abs() < 1e-9;
+                assert!(
+                    same(m.x_m, e.x_m)
+                        && same(m.y_m, e.y_m)
+                        && same(m.z_m, e.z_m)
+                        && same(m.roll_deg, e.roll_deg)
+                        && same(m.pitch_deg, e.pitch_deg)
+                        && same(m.yaw_deg, e.yaw_deg),
+                    "{survey} {model:?}: survey {m:?}, emulator {e:?}"
+                );
             }
             assert_eq!(
                 f.calibration.ticks_per_m(),

@@ -359,7 +359,11 @@ mod tests {
 
     fn profile(pieces: Vec<Piece>) -> ScannedProfile {
         ScannedProfile {
-            path: Config::default().paths[0].clone(),
+            path: PathSpec {
+                name: "left".into(),
+                offset_m: DEFAULT_PATH_OFFSET_M,
+                width_m: DEFAULT_PATH_WIDTH_M,
+            },
             interval_m: 0.05,
             pieces,
             gaps: Vec::new(),
