@@ -73,7 +73,8 @@ fn emulated_run_has_every_sensor_at_its_rate() {
     assert_eq!(lms111["model"], "lms111", "{cal}");
     assert_eq!(lms111["mount"]["roll_deg"], 98.0, "{cal}");
     assert_eq!(lms111["mount"]["y_m"], 0.324, "{cal}");
-    assert_eq!(cal["scanners"]["lms400"]["mount"]["z_m"], 2.2665, "{cal}");
+    let z400 = cal["scanners"]["lms400"]["mount"]["z_m"].as_f64().unwrap();
+    assert!((z400 - 2.2665).abs() < 1e-9, "{z400}");
     assert_eq!(cal["odometer"]["ticks_per_m"], 50.0, "{cal}");
     let angles = lms111["range_bias"]["angles_deg"].as_array().unwrap();
     assert_eq!(angles.len(), 271, "one per degree over −45…225°");
