@@ -306,7 +306,10 @@ pub struct SurveyFile {
 impl SurveyFile {
     /// The built-in sample survey ([`SAMPLE_SURVEY_TOML`]).
     pub fn sample() -> Result<Self, SurveyError> {
-        Self::from_text(PathBuf::from(SAMPLE_SURVEY_NAME), SAMPLE_SURVEY_TOML.to_owned())
+        Self::from_text(
+            PathBuf::from(SAMPLE_SURVEY_NAME),
+            SAMPLE_SURVEY_TOML.to_owned(),
+        )
     }
 
     /// A survey from its text (`path` names it in errors and in the run).

@@ -43,8 +43,8 @@ fn product_part(text: &str) -> String {
             } else {
                 rest
             };
-            let one_line_item = (next.contains("mod ") || next.starts_with("use "))
-                && next.ends_with(';');
+            let one_line_item =
+                (next.contains("mod ") || next.starts_with("use ")) && next.ends_with(';');
             if one_line_item {
                 if rest.is_empty() {
                     lines.next();
@@ -70,7 +70,9 @@ fn names_the_emulator(text: &str) -> Option<String> {
         let path = after.starts_with("::");
         let qualified = text[..i].ends_with("crate::") || text[..i].ends_with("roadscan::");
         let crate_name = text[..i].ends_with("roadscan_") && !after.starts_with(|c: char| ident(c));
-        if (boundary_before && path) || (qualified && !after.starts_with(|c: char| ident(c))) || crate_name
+        if (boundary_before && path)
+            || (qualified && !after.starts_with(|c: char| ident(c)))
+            || crate_name
         {
             let line = text[..i].lines().count();
             let start = text[..i].rfind('\n').map_or(0, |n| n + 1);
@@ -91,16 +93,26 @@ fn no_product_file_names_the_emulator() {
     assert!(files.len() > 50, "only {} files found", files.len());
     let mut hits = Vec::new();
     for f in &files {
-        let name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = f
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         if name.contains("test") {
             continue;
         }
         let text = std::fs::read_to_string(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         if let Some(hit) = names_the_emulator(&product_part(&text)) {
-            hits.push(format!("{} {hit}", f.strip_prefix(root).unwrap_or(f).display()));
+            hits.push(format!(
+                "{} {hit}",
+                f.strip_prefix(root).unwrap_or(f).display()
+            ));
         }
     }
-    assert!(hits.is_empty(), "product files name the emulator:\n{}", hits.join("\n"));
+    assert!(
+        hits.is_empty(),
+        "product files name the emulator:\n{}",
+        hits.join("\n")
+    );
 }
 
 #[test]

@@ -148,7 +148,10 @@ fn the_given_survey_names_the_sensors_and_its_calibration_reaches_the_run() {
     assert_eq!(cal["scanners"]["roof"]["mount"]["roll_deg"], 97.0, "{cal}");
     assert_eq!(cal["odometer"]["ticks_per_m"], 50.0, "{cal}");
     // The survey gives no range bias: the emulated unit's is recorded.
-    assert!(cal["scanners"]["roof"]["range_bias"]["bias_mm"].is_array(), "{cal}");
+    assert!(
+        cal["scanners"]["roof"]["range_bias"]["bias_mm"].is_array(),
+        "{cal}"
+    );
     let topics = python_metadata(&out, "roadscan.survey");
     assert!(topics["path"].ends_with("survey.toml"), "{topics:?}");
     // A key nobody knows is an error that names it.

@@ -102,11 +102,7 @@ impl RangeBiasTable {
         };
         let n = self.angles_deg.len();
         if n == 0 || n > MAX_RANGE_BIAS_ENTRIES {
-            return Err(bad(
-                "angles_deg",
-                "1…272 angles",
-                format!("{n} entries"),
-            ));
+            return Err(bad("angles_deg", "1…272 angles", format!("{n} entries")));
         }
         if self.bias_mm.len() != n {
             return Err(bad(

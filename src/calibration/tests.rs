@@ -30,7 +30,10 @@ ticks_per_m = 50
 fn integers_are_numbers_and_sensors_are_known_by_the_survey_name() {
     let cal = survey(ROOF).unwrap().calibration;
     let (name, m) = cal.scanner_mount(LmsModel::Lms111).unwrap();
-    assert_eq!((name, m.y_m, m.z_m, m.roll_deg, m.x_m), ("roof", 0.1, 2.0, 95.0, 0.0));
+    assert_eq!(
+        (name, m.y_m, m.z_m, m.roll_deg, m.x_m),
+        ("roof", 0.1, 2.0, 95.0, 0.0)
+    );
     let o = cal.odometer.as_ref().unwrap();
     assert_eq!(
         (o.sensor.as_str(), o.source, o.ticks_per_m),
@@ -44,7 +47,10 @@ fn integers_are_numbers_and_sensors_are_known_by_the_survey_name() {
 fn bad_values_name_their_key() {
     let err = |text: &str| survey(text).unwrap_err().to_string();
     let e = err(&ROOF.replace("roll_deg = 95", "roll_deg = \"up\""));
-    assert!(e.contains("calibration.roof.roll_deg: expected a number"), "{e}");
+    assert!(
+        e.contains("calibration.roof.roll_deg: expected a number"),
+        "{e}"
+    );
     let e = err(&ROOF.replace("roll_deg = 95", "rol_deg = 95"));
     assert!(e.contains("calibration.roof.rol_deg: unknown key"), "{e}");
     let e = err(&ROOF.replace("roll_deg = 95", ""));
@@ -57,8 +63,12 @@ fn bad_values_name_their_key() {
         "{ROOF}\n[calibration.roof.range_bias]\nangles_deg = [1, 2]\nbias_mm = [1]"
     ));
     assert!(e.contains("calibration.roof.range_bias.bias_mm"), "{e}");
-    let e = err(&ROOF.replace("model = \"lms111\"", "model = \"lms400\"\n")
-        .replace("[calibration.roof]", "[calibration.roof]\nmodel = \"lms111\""));
+    let e = err(&ROOF
+        .replace("model = \"lms111\"", "model = \"lms400\"\n")
+        .replace(
+            "[calibration.roof]",
+            "[calibration.roof]\nmodel = \"lms111\"",
+        ));
     assert!(e.contains("calibration.roof.model"), "{e}");
 }
 
@@ -138,7 +148,10 @@ fn earlier_runs_flattened_record_is_read() {
     let mut bad = flat.clone();
     bad.insert("lms400.y_m".into(), "left".into());
     let e = Calibration::from_metadata(&bad).unwrap_err().to_string();
-    assert!(e.contains("calibration.lms400.y_m: expected a number"), "{e}");
+    assert!(
+        e.contains("calibration.lms400.y_m: expected a number"),
+        "{e}"
+    );
 }
 
 #[test]

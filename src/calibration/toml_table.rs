@@ -276,9 +276,15 @@ pub fn from_table(
                 let px = |k: &str| -> Result<Option<u32>, CalibrationError> {
                     match t.get(k) {
                         None => Ok(None),
-                        Some(toml::Value::Integer(i)) => u32::try_from(*i)
-                            .map(Some)
-                            .map_err(|_| malformed(format!("{name}.{k}"), "a pixel count", &toml::Value::Integer(*i))),
+                        Some(toml::Value::Integer(i)) => {
+                            u32::try_from(*i).map(Some).map_err(|_| {
+                                malformed(
+                                    format!("{name}.{k}"),
+                                    "a pixel count",
+                                    &toml::Value::Integer(*i),
+                                )
+                            })
+                        }
                         Some(v) => Err(malformed(format!("{name}.{k}"), "a pixel count", v)),
                     }
                 };

@@ -12,10 +12,10 @@ use anyhow::Context as _;
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
 use roadscan::sim::pty::Pty;
+use roadscan::sim::run_file::emulated_mount;
 use roadscan::sim::server::LmsServer;
 use roadscan::sim::world_source::WorldSource;
 use roadscan::sim::{Scene, SimSensor, SimSettings, World, WorldModel};
-use roadscan::sim::run_file::emulated_mount;
 use roadscan::survey::{LmsModel, SurveyFile};
 use tracing::{info, warn};
 

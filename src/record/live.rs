@@ -96,11 +96,7 @@ pub struct Live {
 /// docs/mounting.md); `None`, with a warning, when it gives none: that scanner's live view and
 /// (for the LMS111) the monitor stay off, the recording goes on.
 pub fn mounting_from_calibration(survey: &SurveyFile, name: &str) -> Option<Mounting> {
-    let mount = survey
-        .calibration
-        .scanners
-        .get(name)
-        .and_then(|s| s.mount);
+    let mount = survey.calibration.scanners.get(name).and_then(|s| s.mount);
     if mount.is_none() {
         tracing::warn!(
             "{}: no mount in [calibration.{name}] (y_m, z_m, roll_deg): no live view of {name}",

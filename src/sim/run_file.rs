@@ -13,9 +13,7 @@ use super::sensors::lms::{Device, Ripple};
 use super::settings::{ScannerSettings, SimSettings};
 use super::world::SimSensor;
 use super::World;
-use crate::calibration::{
-    Calibration, Mount, Odometer, OdometerSource, RangeBiasTable, Scanner,
-};
+use crate::calibration::{Calibration, Mount, Odometer, OdometerSource, RangeBiasTable, Scanner};
 use crate::record::split::{Piece, Splitter};
 use crate::run::schema::{
     self, Event, EventKind, Protocol, SensorKind, EVENTS_TOPIC, JSON_ENCODING, META_CALIBRATION,
@@ -74,7 +72,9 @@ const BIAS_TABLE_STEP_DEG: f64 = 1.0;
 /// field as `roadscan-workbench calibrate` would measure it with a perfect reference.
 fn emulated_range_bias(device: Device, s: &ScannerSettings, noise_scale: f64) -> RangeBiasTable {
     let ripple = Ripple::of_unit(device, s.systematic_mm);
-    let n = ((s.stop_deg - s.start_deg) / BIAS_TABLE_STEP_DEG).floor().max(0.0) as usize;
+    let n = ((s.stop_deg - s.start_deg) / BIAS_TABLE_STEP_DEG)
+        .floor()
+        .max(0.0) as usize;
     let n = n.min(crate::calibration::MAX_RANGE_BIAS_ENTRIES - 1);
     let angles_deg: Vec<f64> = (0..=n)
         .map(|i| s.start_deg + i as f64 * BIAS_TABLE_STEP_DEG)
@@ -180,7 +180,14 @@ pub fn write_world(
 ) -> Result<WriterSummary, WriterError> {
     let calibration = emulated_calibration(&world.model().settings);
     let names = SENSORS.map(|s| s.1.to_owned());
-    write_run(world, out, scene_path, EMULATOR_SURVEY_NAME, &names, &calibration)
+    write_run(
+        world,
+        out,
+        scene_path,
+        EMULATOR_SURVEY_NAME,
+        &names,
+        &calibration,
+    )
 }
 
 /// [`write_world`] as recorded with `survey`: its sensor names (the first of each model or
@@ -195,7 +202,12 @@ pub fn write_world_with_survey(
     let s = &survey.survey;
     let names = SENSORS.map(|(sensor, default, ..)| {
         let lms = |m: LmsModel| s.lms.iter().find(|l| l.model == m).map(|l| l.name.clone());
-        let serial = |k: SerialKind| s.serial.iter().find(|c| c.kind == k).map(|c| c.name.clone());
+        let serial = |k: SerialKind| {
+            s.serial
+                .iter()
+                .find(|c| c.kind == k)
+                .map(|c| c.name.clone())
+        };
         match sensor {
             SimSensor::Lms111 => lms(LmsModel::Lms111),
             SimSensor::Lms400 => lms(LmsModel::Lms400),
@@ -408,10 +420,16 @@ mod tests {
                 Some(settings.odometer.ticks_per_m)
             );
             // A real vehicle's survey carries no emulated unit's range bias.
-            assert!(f.calibration.scanners.values().all(|s| s.range_bias.is_none()));
+            assert!(f
+                .calibration
+                .scanners
+                .values()
+                .all(|s| s.range_bias.is_none()));
         }
         assert_eq!(
-            SurveyFile::load(&root.join("samples/survey.toml")).unwrap().text,
+            SurveyFile::load(&root.join("samples/survey.toml"))
+                .unwrap()
+                .text,
             crate::survey::SAMPLE_SURVEY_TOML
         );
     }

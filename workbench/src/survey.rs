@@ -348,7 +348,9 @@ fn collect_inner(
                     }
                 };
                 let topic = u16::try_from(topic).unwrap_or(u16::MAX);
-                if f.source == Source::Lms400 && needs.lms400 && cal.is_some_and(|c| c.lms400.is_none())
+                if f.source == Source::Lms400
+                    && needs.lms400
+                    && cal.is_some_and(|c| c.lms400.is_none())
                 {
                     failed = Some(RunInputError::Calibration(Box::new(
                         crate::calibration::CalibrationSourceError::NoLms400 { path: path.into() },

@@ -23,15 +23,7 @@ struct Outcome {
 
 /// Emulates the first `segments` route segments of `name`, compares [from_m, to_m).
 fn emulate(name: &str, segments: usize, from_m: f64, to_m: f64, noise: f64) -> Outcome {
-    emulate_with(
-        name,
-        segments,
-        (from_m, to_m),
-        noise,
-        None,
-        |c| c,
-    )
-    .0
+    emulate_with(name, segments, (from_m, to_m), noise, None, |c| c).0
 }
 
 /// As [`emulate`], with an LMS400 rate (`None`: the default 370 Hz) and a profile config.

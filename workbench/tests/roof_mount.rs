@@ -109,7 +109,11 @@ fn a_run_with_a_scanner_named_roof_elsewhere_is_processed_right_without_flags() 
     let scene_path = root.join("samples/scenes/pedestrian-bridge.toml");
     let scene = Scene::load(&scene_path).unwrap();
     let mut settings = SimSettings::default();
-    (settings.lms111.y_m, settings.lms111.z_m, settings.lms111.roll_deg) = ROOF;
+    (
+        settings.lms111.y_m,
+        settings.lms111.z_m,
+        settings.lms111.roll_deg,
+    ) = ROOF;
     (settings.lms400.y_m, settings.lms400.z_m) = DECK;
     let world = World::new(scene, &settings, 1).unwrap();
     let truth = serde_json::to_value(world.truth()).unwrap();
@@ -128,10 +132,14 @@ fn a_run_with_a_scanner_named_roof_elsewhere_is_processed_right_without_flags() 
     assert!(!inv.sections.is_empty());
     for st in &inv.sections {
         let mid = 0.5 * (st.from_m + st.to_m);
-        let sec = truth["sections"].as_array().into_iter().flatten().find(|s| {
-            s["from_m"].as_f64().unwrap_or(f64::MAX) <= mid
-                && mid < s["to_m"].as_f64().unwrap_or(f64::MIN)
-        });
+        let sec = truth["sections"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .find(|s| {
+                s["from_m"].as_f64().unwrap_or(f64::MAX) <= mid
+                    && mid < s["to_m"].as_f64().unwrap_or(f64::MIN)
+            });
         if let Some(sec) = sec {
             assert_eq!(
                 sec["lane_count"].as_u64(),
@@ -148,5 +156,8 @@ fn a_run_with_a_scanner_named_roof_elsewhere_is_processed_right_without_flags() 
     let wrong = collect_run(&out, &sample).unwrap();
     let (_, bad_wrong) = errors(&clearance(&wrong, None), &truth);
     let _ = std::fs::remove_file(&out);
-    assert!(!bad_wrong.is_empty(), "the default mount gave the truth too");
+    assert!(
+        !bad_wrong.is_empty(),
+        "the default mount gave the truth too"
+    );
 }

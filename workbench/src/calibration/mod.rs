@@ -85,7 +85,10 @@ impl Calibration {
     /// What the analyses need of a calibration record: the LMS111's mount (an error naming
     /// the key without it), the LMS400's if there is one, the odometer scale (`ticks_per_m`
     /// over the record's), the LMS111's range bias.
-    pub fn from_record(record: &Record, ticks_per_m: Option<f64>) -> Result<Self, CalibrationError> {
+    pub fn from_record(
+        record: &Record,
+        ticks_per_m: Option<f64>,
+    ) -> Result<Self, CalibrationError> {
         let (name111, m111) = record.scanner_mount(LmsModel::Lms111)?;
         let lms400 = match record.scanner_of(LmsModel::Lms400)? {
             Some(_) => Some(record.scanner_mount(LmsModel::Lms400)?.1.mounting()),
@@ -252,7 +255,12 @@ mod tests {
             ticks_per_m: Some(55.0),
             ..Default::default()
         };
-        assert_eq!(over.resolve(Path::new("r"), Some(&meta)).unwrap().ticks_per_m, 55.0);
+        assert_eq!(
+            over.resolve(Path::new("r"), Some(&meta))
+                .unwrap()
+                .ticks_per_m,
+            55.0
+        );
     }
 
     #[test]
@@ -272,18 +280,26 @@ mod tests {
             ("lms111.range_bias.bias_mm", "[1.0, 3.0]"),
             ("odometer.ticks_per_m", "40"),
         ]);
-        let cal = CalibrationChoice::default().resolve(run, Some(&old)).unwrap();
+        let cal = CalibrationChoice::default()
+            .resolve(run, Some(&old))
+            .unwrap();
         let bias = cal.lms111_range_bias.unwrap().bias_m(180.5).unwrap();
         assert!((bias - 0.002).abs() < 1e-9, "{bias}");
         assert_eq!(cal.lms400, None);
         let mut lone = old.clone();
         lone.remove("lms111.range_bias.angles_deg");
         let e = err(&lone);
-        assert!(e.contains("r.mcap") && e.contains("lms111.range_bias.angles_deg"), "{e}");
+        assert!(
+            e.contains("r.mcap") && e.contains("lms111.range_bias.angles_deg"),
+            "{e}"
+        );
         let mut bad = old.clone();
         bad.insert("lms111.y_m".into(), "left".into());
         let e = err(&bad);
-        assert!(e.contains("r.mcap") && e.contains("calibration.lms111.y_m"), "{e}");
+        assert!(
+            e.contains("r.mcap") && e.contains("calibration.lms111.y_m"),
+            "{e}"
+        );
         let e = err(&flat(&[("odometer.ticks_per_m", "40")]));
         assert!(e.contains("lms111"), "{e}");
         let mut no_ticks = old.clone();

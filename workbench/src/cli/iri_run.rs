@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use serde::Serialize;
 
-use roadscan_workbench::iri::{self, IriConfig, LeadIn};
 use roadscan_workbench::calibration::CalibrationChoice;
+use roadscan_workbench::iri::{self, IriConfig, LeadIn};
 use roadscan_workbench::wheel_path::{self, Config, PathSpec};
 
 use super::iri::Args;
