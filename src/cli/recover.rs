@@ -1,6 +1,8 @@
-//! `roadscan recover RUN.mcap`: a run cut short (kill -9, power cut) rewritten whole as
-//! `RUN.recovered.mcap` beside it; the original is never touched.
+//! `roadscan recover RUN.mcap`: a run cut short (kill -9, power cut) or damaged rewritten whole
+//! as `RUN.recovered.mcap` beside it, with every region that could not be read listed; the
+//! original is never touched, and a failed recovery leaves no file.
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -16,18 +18,40 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let out = args.out.unwrap_or_else(|| default_output(&args.run));
-    let r = recover(&args.run, &out)?;
+    let output = args.out.unwrap_or_else(|| default_output(&args.run));
+    let r = recover(&args.run, &output)?;
     let end = match &r.cut {
         Some(cut) => format!("source cut short: {cut}"),
         None if r.source_complete => "source was complete".to_owned(),
         None => "source had no footer".to_owned(),
     };
-    println!(
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    writeln!(
+        out,
         "{}: {} messages on {} channels ({end})",
         r.output.display(),
         r.messages,
         r.channels
-    );
+    )?;
+    if !r.skipped.is_empty() {
+        let bytes: u64 = r.skipped.iter().map(|s| s.bytes).sum();
+        writeln!(
+            out,
+            "damaged: {} regions ({bytes} bytes) of {} not read:",
+            r.skipped.len(),
+            args.run.display()
+        )?;
+        for s in &r.skipped {
+            writeln!(out, "  {s}")?;
+        }
+    }
+    if r.undeclared > 0 {
+        writeln!(
+            out,
+            "damaged: {} messages dropped, their channel's record was in a damaged region",
+            r.undeclared
+        )?;
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -7,7 +7,8 @@ use std::path::Path;
 use serde::Serialize;
 use serde_json::Value;
 
-use super::reader::{read_run, ReaderError, RunItem};
+use super::reader::{read_run_quiet, ReaderError, RunItem};
+use super::scanner::Skipped;
 use super::schema::{
     Protocol, CH_CONFIGURED_RATE_HZ, CH_KIND, EVENTS_TOPIC, META_COUNTERS, META_TIMESYNC,
     TIMESYNC_TOPIC,
@@ -21,6 +22,8 @@ pub const GAP_PERIODS: f64 = 5.0;
 pub const UNCONFIGURED_GAP_MIN_S: f64 = 1.5;
 /// Events listed in full (the count covers all).
 pub const MAX_EVENTS_LISTED: usize = 200;
+/// Skipped regions listed in the text summary (the JSON lists all).
+pub const MAX_SKIPPED_LISTED: usize = 20;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct ChannelSummary {
@@ -50,6 +53,12 @@ pub struct RunInfo {
     /// Closed properly (footer present).
     pub complete: bool,
     pub cut: Option<String>,
+    /// Regions of the file that could not be read (offset, bytes, reason), in file order.
+    pub skipped: Vec<Skipped>,
+    /// Messages dropped because their channel was declared nowhere readable.
+    pub undeclared_messages: u64,
+    /// Messages the summary section counts, when it is readable.
+    pub summary_messages: Option<u64>,
     pub start_utc_ns: Option<u64>,
     pub duration_s: Option<f64>,
     pub messages: u64,
@@ -79,7 +88,7 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
     let mut metadata = BTreeMap::new();
     let mut first = None::<u64>;
     let mut last = None::<u64>;
-    let outcome = read_run(path, |item| match item {
+    let outcome = read_run_quiet(path, |item| match item {
         RunItem::Channel(c) => {
             let protocol = Protocol::from_encoding(&c.encoding);
             let counted = matches!(
@@ -174,6 +183,9 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
         path: path.display().to_string(),
         complete: outcome.complete,
         cut: outcome.cut,
+        skipped: outcome.skipped,
+        undeclared_messages: outcome.undeclared,
+        summary_messages: outcome.summary_messages,
         start_utc_ns: first,
         duration_s: first
             .zip(last)
@@ -229,9 +241,38 @@ pub fn render_text(info: &RunInfo) -> String {
         )
     };
     let _ = writeln!(out, "state     {state}");
+    if !info.skipped.is_empty() || info.undeclared_messages > 0 {
+        let bytes: u64 = info.skipped.iter().map(|s| s.bytes).sum();
+        let _ = writeln!(
+            out,
+            "damaged   {} regions, {bytes} bytes not read — `roadscan recover` keeps the rest",
+            info.skipped.len()
+        );
+        for s in info.skipped.iter().take(MAX_SKIPPED_LISTED) {
+            let _ = writeln!(out, "          {s}");
+        }
+        if info.skipped.len() > MAX_SKIPPED_LISTED {
+            let _ = writeln!(
+                out,
+                "          … {} more (--json lists all)",
+                info.skipped.len() - MAX_SKIPPED_LISTED
+            );
+        }
+        if info.undeclared_messages > 0 {
+            let _ = writeln!(
+                out,
+                "          {} messages dropped: their channel's record was in a damaged region",
+                info.undeclared_messages
+            );
+        }
+    }
     match info.duration_s {
         Some(d) => {
-            let _ = writeln!(out, "duration  {d:.3} s, {} messages", info.messages);
+            let of = match info.summary_messages {
+                Some(n) if n != info.messages => format!(" (the summary counts {n})"),
+                _ => String::new(),
+            };
+            let _ = writeln!(out, "duration  {d:.3} s, {} messages{of}", info.messages);
         }
         None => {
             let _ = writeln!(out, "duration  (no messages)");

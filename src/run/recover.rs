@@ -1,11 +1,18 @@
-//! Recovery of a run cut short: stream what the file holds into a new, complete file.
+//! Recovery of a run cut short or damaged: stream what the file holds into a new, complete
+//! file.
 //!
 //! The original is only read. Every channel, message (with its sequence, log and publish
-//! time) and metadata record that reads back is copied; the cut chunk at the end, if any,
-//! is what is lost (at most the last second, by the writer's chunk discipline). A
-//! `roadscan.recovery` metadata record says where the copy came from and why it stopped.
+//! time) and metadata record that reads back is copied; the cut chunk at the end and the
+//! damaged regions the reader skips are what is lost (a second of data per damaged chunk, by
+//! the writer's chunk discipline). A `roadscan.recovery` metadata record says where the copy
+//! came from, why it stopped and what was skipped.
+//!
+//! The copy is written to a hidden file beside the output and linked into place only when
+//! complete, so a failed recovery leaves no file behind and an existing file is never
+//! replaced.
 
 use std::collections::{BTreeMap, HashSet};
+use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicU64;
 use std::sync::Arc;
@@ -15,11 +22,14 @@ use mcap::{Compression, WriteOptions};
 use thiserror::Error;
 
 use super::append_file::AppendFile;
-use super::reader::{read_run, ReadOutcome, ReaderError, RunItem};
+use super::reader::{read_from, ReadOutcome, ReaderError, RunItem};
+use super::scanner::Skipped;
 use super::schema::PROFILE;
 
 /// Metadata record added to a recovered run.
 pub const META_RECOVERY: &str = "roadscan.recovery";
+/// Skipped regions described one by one in the recovery record (all are counted).
+pub const MAX_REGIONS_NOTED: usize = 20;
 
 #[derive(Debug, Error)]
 pub enum RecoverError {
@@ -48,6 +58,10 @@ pub struct Recovered {
     pub cut: Option<String>,
     /// Log time of the last message kept.
     pub last_log_time_ns: Option<u64>,
+    /// Regions of the source not read (damage), in file order.
+    pub skipped: Vec<Skipped>,
+    /// Messages of the source whose channel was declared nowhere readable.
+    pub undeclared: u64,
 }
 
 /// `RUN.mcap` → `RUN.recovered.mcap` beside it.
@@ -59,18 +73,68 @@ pub fn default_output(input: &Path) -> PathBuf {
     input.with_file_name(format!("{stem}.recovered.mcap"))
 }
 
-/// Copies everything readable from `input` into a new complete file `output`.
+/// Copies everything readable from `input` into a new complete file `output`; on failure
+/// nothing is left at `output`.
 pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
-    let file = AppendFile::create_new(output, true, Arc::new(AtomicU64::new(0))).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::AlreadyExists {
-            RecoverError::Exists {
-                path: output.into(),
-            }
-        } else {
-            RecoverError::Create {
-                path: output.into(),
-                source: e,
-            }
+    let source = File::open(input).map_err(|source| ReaderError::Open {
+        path: input.into(),
+        source,
+    })?;
+    if output.symlink_metadata().is_ok() {
+        return Err(RecoverError::Exists {
+            path: output.into(),
+        });
+    }
+    let partial = partial_path(output);
+    let result = write_copy(input, source, &partial, output)
+        .and_then(|r| publish(&partial, output).map(|()| r));
+    if result.is_err() {
+        // Best effort: the partial file is ours, made with create_new.
+        let _ = std::fs::remove_file(&partial);
+    }
+    result
+}
+
+/// `.NAME.partial-PID` beside `output`.
+fn partial_path(output: &Path) -> PathBuf {
+    let name = output
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run.recovered.mcap".into());
+    output.with_file_name(format!(".{name}.partial-{}", std::process::id()))
+}
+
+/// Moves the finished `partial` to `output`, refusing to replace an existing file: a hard
+/// link (atomic, fails on an existing name), else, on file systems without links, a rename
+/// after checking the name is free.
+fn publish(partial: &Path, output: &Path) -> Result<(), RecoverError> {
+    let exists = || RecoverError::Exists {
+        path: output.into(),
+    };
+    match std::fs::hard_link(partial, output) {
+        Ok(()) => {
+            let _ = std::fs::remove_file(partial);
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(exists()),
+        Err(_) if output.symlink_metadata().is_ok() => Err(exists()),
+        Err(_) => std::fs::rename(partial, output).map_err(|source| RecoverError::Create {
+            path: output.into(),
+            source,
+        }),
+    }
+}
+
+fn write_copy(
+    input: &Path,
+    source: File,
+    partial: &Path,
+    output: &Path,
+) -> Result<Recovered, RecoverError> {
+    let file = AppendFile::create_new(partial, true, Arc::new(AtomicU64::new(0))).map_err(|e| {
+        RecoverError::Create {
+            path: partial.into(),
+            source: e,
         }
     })?;
     let werr = |e: mcap::McapError| RecoverError::Write {
@@ -89,7 +153,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
     let mut known: HashSet<u16> = HashSet::new();
     let mut messages = 0u64;
     let mut last_log_time_ns = None;
-    let outcome: ReadOutcome = read_run(input, |item| {
+    let outcome: ReadOutcome = read_from(input, source, |item| {
         if first_error.is_some() {
             return;
         }
@@ -136,6 +200,19 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
     if let Some(cut) = &outcome.cut {
         note.insert("cut".to_owned(), cut.clone());
     }
+    if outcome.damaged() {
+        let bytes: u64 = outcome.skipped.iter().map(|s| s.bytes).sum();
+        note.insert("skipped_regions".into(), outcome.skipped.len().to_string());
+        note.insert("skipped_bytes".into(), bytes.to_string());
+        note.insert("undeclared_messages".into(), outcome.undeclared.to_string());
+        let listed: Vec<String> = outcome
+            .skipped
+            .iter()
+            .take(MAX_REGIONS_NOTED)
+            .map(ToString::to_string)
+            .collect();
+        note.insert("skipped".into(), listed.join("; "));
+    }
     writer
         .write_metadata(&Metadata {
             name: META_RECOVERY.to_owned(),
@@ -150,5 +227,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<Recovered, RecoverError> {
         source_complete: outcome.complete,
         cut: outcome.cut,
         last_log_time_ns,
+        skipped: outcome.skipped,
+        undeclared: outcome.undeclared,
     })
 }

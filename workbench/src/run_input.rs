@@ -1,4 +1,5 @@
-//! Opens a run through the recorder's reader and decodes the channels the road analyses use:
+//! Opens a run through the recorder's reader (which skips damaged regions, warning once for
+//! each) and decodes the channels the road analyses use:
 //! LMS111 (`LMDscandata` in CoLa-B/CoLa-A frames), LMS400 (legacy measurement frames),
 //! odometer (`$PRSODO` counter lines), IMU (Xsens MTData2 orientation) and operator events.
 //!
@@ -316,25 +317,9 @@ pub fn read(path: &Path, mut visit: impl FnMut(Input<'_>)) -> Result<InputSummar
 }
 
 /// Messages in the run by its summary section's statistics, without reading the data; `None`
-/// for a run cut short (no summary) or anything unreadable. For progress reporting only.
+/// for a run cut short (no summary) or a damaged summary. For progress reporting only.
 pub fn message_count(path: &Path) -> Option<u64> {
-    use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader};
-    use std::io::{Read as _, Seek as _};
-    let mut file = std::fs::File::open(path).ok()?;
-    let mut reader = SummaryReader::new();
-    while let Some(event) = reader.next_event() {
-        match event.ok()? {
-            SummaryReadEvent::ReadRequest(n) => {
-                let k = file.read(reader.insert(n)).ok()?;
-                reader.notify_read(k);
-            }
-            SummaryReadEvent::SeekRequest(to) => {
-                let at = file.seek(to).ok()?;
-                reader.notify_seeked(at);
-            }
-        }
-    }
-    Some(reader.finish()?.stats?.message_count)
+    roadscan::run::reader::message_count(path)
 }
 
 /// One CoLa frame holding `LMDscandata`, decoded into `scan` (buffers reused).
