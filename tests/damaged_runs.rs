@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 
 use record_support::{tmp, BIN};
 
-/// Longest a verb may take on a copy of the 10 s run before it counts as a hang.
+/// Longest a verb may take on a copy of the 6.7 s run before it counts as a hang.
 const TIMEOUT: Duration = Duration::from_secs(120);
 /// Copies written: every kind of damage eight times.
 const COPIES: u64 = 32;
@@ -22,7 +22,7 @@ const COPIES: u64 = 32;
 /// at most the chunk holding it, two when a region straddles a chunk boundary.
 const CHUNK_S: f64 = 1.0;
 
-/// A 150 m straight under a footbridge at 54 km/h: 10 s of every sensor.
+/// A 100 m straight under a footbridge at 54 km/h: 6.7 s of every sensor.
 const SCENE: &str = r#"
 name = "damage-test"
 description = "Short straight under a footbridge"
@@ -33,7 +33,7 @@ height_m = 12.0
 heading_deg = 200.0
 [[route]]
 kind = "straight"
-length_m = 150
+length_m = 100
 grade_pct = 0.5
 [[cross_section]]
 from_m = 0
@@ -44,18 +44,18 @@ right_shoulder_m = 0.8
 [[structures]]
 name = "footbridge"
 kind = "bridge"
-from_m = 60
+from_m = 40
 length_m = 6
 marked_clearance_m = 5.1
 underside = { shape = "flat", height_m = 5.3 }
 [[surface]]
 from_m = 0
-to_m = 150
+to_m = 100
 left = { model = "psd", class = "A" }
 right = { model = "psd", class = "A" }
 [vehicle]
 lane = 1
-speed_kmh = [[0, 54], [150, 54]]
+speed_kmh = [[0, 54], [100, 54]]
 "#;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a seeded source no crate version can change.
@@ -210,7 +210,7 @@ fn damaged_copies_make_no_verb_panic_and_keep_what_is_readable() {
     let intact = std::fs::read(&run_path).unwrap();
     let (all, skipped, complete) = info(&run_path).expect("info on the intact run");
     assert!(complete && skipped == 0 && all > 1000, "{all} {skipped}");
-    let rate_per_s = all as f64 / 10.0;
+    let rate_per_s = all as f64 / (100.0 / 15.0);
 
     let seed = std::env::var("DAMAGE_SEED")
         .ok()

@@ -38,9 +38,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         let bytes: u64 = r.skipped.iter().map(|s| s.bytes).sum();
         writeln!(
             out,
-            "damaged: {} regions ({bytes} bytes) of {} not read:",
+            "damaged: {bytes} bytes of {} not read, in {} region{}:",
+            args.run.display(),
             r.skipped.len(),
-            args.run.display()
+            if r.skipped.len() == 1 { "" } else { "s" }
         )?;
         for s in &r.skipped {
             writeln!(out, "  {s}")?;

@@ -232,21 +232,24 @@ pub fn render_text(info: &RunInfo) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     let _ = writeln!(out, "run       {}", info.path);
-    let state = if info.complete {
-        "complete".to_owned()
-    } else {
-        format!(
-            "cut short ({}) — `roadscan recover` makes it whole",
-            info.cut.as_deref().unwrap_or("no footer")
-        )
+    let state = match (&info.cut, info.skipped.last()) {
+        _ if info.complete => "complete".to_owned(),
+        (Some(_), Some(last)) => format!(
+            "cut short at offset {} — `roadscan recover` makes it whole",
+            last.offset
+        ),
+        (Some(cut), None) => format!("cut short ({cut}) — `roadscan recover` makes it whole"),
+        (None, _) => "cut short (no footer) — `roadscan recover` makes it whole".to_owned(),
     };
     let _ = writeln!(out, "state     {state}");
     if !info.skipped.is_empty() || info.undeclared_messages > 0 {
         let bytes: u64 = info.skipped.iter().map(|s| s.bytes).sum();
         let _ = writeln!(
             out,
-            "damaged   {} regions, {bytes} bytes not read — `roadscan recover` keeps the rest",
-            info.skipped.len()
+            "damaged   {} bytes not read in {} region{} — `roadscan recover` keeps the rest",
+            bytes,
+            info.skipped.len(),
+            if info.skipped.len() == 1 { "" } else { "s" }
         );
         for s in info.skipped.iter().take(MAX_SKIPPED_LISTED) {
             let _ = writeln!(out, "          {s}");

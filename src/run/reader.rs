@@ -23,9 +23,11 @@ const MAX_SUMMARY_BYTES: u64 = 64 << 20;
 
 #[derive(Debug, Error)]
 pub enum ReaderError {
-    #[error("cannot open {path}: {source}")]
+    /// The OS reason is the source, said once by whoever prints the chain.
+    #[error("cannot open {}", path.display())]
     Open {
         path: PathBuf,
+        #[source]
         source: std::io::Error,
     },
     #[error("{path} is not an MCAP run: {reason}")]

@@ -37,9 +37,11 @@ pub enum RecoverError {
     Read(#[from] ReaderError),
     #[error("{path} exists; remove it or choose another output")]
     Exists { path: PathBuf },
-    #[error("cannot create {path}: {source}")]
+    /// The OS reason is the source, said once by whoever prints the chain.
+    #[error("cannot create {}", path.display())]
     Create {
         path: PathBuf,
+        #[source]
         source: std::io::Error,
     },
     #[error("writing {path}: {reason}")]
