@@ -286,10 +286,14 @@ fn damaged_copies_make_no_verb_panic_and_keep_what_is_readable() {
                     bad.push(format!("#{i} {d:?}: {n} messages read, the run has {all}"));
                 }
                 if (n as f64) < want {
-                    bad.push(format!("#{i} {d:?}: {n} of {all} messages read, want ≥ {want:.0}"));
+                    bad.push(format!(
+                        "#{i} {d:?}: {n} of {all} messages read, want ≥ {want:.0}"
+                    ));
                 }
                 if n < all && regions == 0 {
-                    bad.push(format!("#{i} {d:?}: messages lost without a skipped region"));
+                    bad.push(format!(
+                        "#{i} {d:?}: messages lost without a skipped region"
+                    ));
                 }
                 // recover salvages the same, into a complete file.
                 if recover_ok {
@@ -307,7 +311,12 @@ fn damaged_copies_make_no_verb_panic_and_keep_what_is_readable() {
         let _ = std::fs::remove_file(&copy);
         let _ = std::fs::remove_file(&recovered);
     }
-    assert!(bad.is_empty(), "{} problems:\n{}", bad.len(), bad.join("\n"));
+    assert!(
+        bad.is_empty(),
+        "{} problems:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -327,7 +336,10 @@ fn failed_recover_leaves_no_file_and_names_the_missing_input() {
     let out = run(Command::new(BIN).arg("recover").arg(&text)).expect("recover hangs");
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("notes.mcap") && stderr.contains("not an MCAP run"), "{stderr}");
+    assert!(
+        stderr.contains("notes.mcap") && stderr.contains("not an MCAP run"),
+        "{stderr}"
+    );
     let names: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok().map(|e| e.file_name()))

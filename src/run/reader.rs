@@ -239,8 +239,7 @@ fn read_summary<R: Read + Seek>(src: &mut R) -> Option<Summary> {
         return None;
     };
     let start = footer.summary_start;
-    if start < MAGIC.len() as u64 || start >= footer_at || footer_at - start > MAX_SUMMARY_BYTES
-    {
+    if start < MAGIC.len() as u64 || start >= footer_at || footer_at - start > MAX_SUMMARY_BYTES {
         return None;
     }
     let mut summary = vec![0u8; usize::try_from(footer_at - start).ok()?];
@@ -355,7 +354,10 @@ mod tests {
         b[first_chunk..first_chunk + 12].fill(0);
         let (seen, outcome) = read(&b);
         assert_eq!(outcome.undeclared, 0);
-        assert!(outcome.skipped[0].offset == first_chunk as u64, "{outcome:?}");
+        assert!(
+            outcome.skipped[0].offset == first_chunk as u64,
+            "{outcome:?}"
+        );
         assert!(seen.len() >= 60, "{}", seen.len());
     }
 }

@@ -76,20 +76,31 @@ pub struct Footer {
 /// One parsed record. Index and summary records are checked for shape only.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Record<'a> {
-    Header { profile: &'a str, library: &'a str },
+    Header {
+        profile: &'a str,
+        library: &'a str,
+    },
     Footer(Footer),
-    Schema { id: u16 },
+    Schema {
+        id: u16,
+    },
     Channel(ChannelRecord<'a>),
     Message(MessageRecord<'a>),
     Chunk(ChunkRecord<'a>),
-    Statistics { message_count: u64 },
+    Statistics {
+        message_count: u64,
+    },
     Metadata {
         name: &'a str,
         metadata: BTreeMap<String, String>,
     },
-    DataEnd { data_section_crc: u32 },
+    DataEnd {
+        data_section_crc: u32,
+    },
     /// Message index, chunk index, attachment (index), metadata index, summary offset.
-    Index { opcode: u8 },
+    Index {
+        opcode: u8,
+    },
 }
 
 /// Little-endian reader over one record body that never reads past it.
@@ -271,7 +282,12 @@ pub fn parse(opcode: u8, body: &[u8]) -> Result<Record<'_>, ParseError> {
         op::STATISTICS => {
             let message_count = b.u64("statistics message_count")?;
             b.u16("statistics schema_count")?;
-            for f in ["channel_count", "attachment_count", "metadata_count", "chunk_count"] {
+            for f in [
+                "channel_count",
+                "attachment_count",
+                "metadata_count",
+                "chunk_count",
+            ] {
                 b.u32(f)?;
             }
             b.u64("statistics message_start_time")?;
@@ -362,7 +378,10 @@ mod tests {
         let Ok(Record::Channel(c)) = parse(op::CHANNEL, &body) else {
             panic!("channel did not parse");
         };
-        assert_eq!((c.id, c.topic, c.message_encoding), (7, "/lms111", "sick-cola-b"));
+        assert_eq!(
+            (c.id, c.topic, c.message_encoding),
+            (7, "/lms111", "sick-cola-b")
+        );
         assert_eq!(c.metadata.get("kind").map(String::as_str), Some("lms111"));
         for cut in 0..body.len() {
             assert!(parse(op::CHANNEL, &body[..cut]).is_err(), "cut at {cut}");
@@ -383,7 +402,10 @@ mod tests {
         body.extend_from_slice(b"abcd");
         assert!(matches!(
             parse(op::HEADER, &body),
-            Err(ParseError::Short { need: 4294967295, .. })
+            Err(ParseError::Short {
+                need: 4294967295,
+                ..
+            })
         ));
         // A chunk claiming u64::MAX compressed bytes.
         let mut chunk = vec![0u8; 8 + 8 + 8 + 4];

@@ -24,7 +24,7 @@ use std::io::{self, Read, Seek, SeekFrom};
 
 use serde::Serialize;
 
-use super::records::{self, min_body_bytes, ChunkRecord, Record, MAGIC, PREFIX_BYTES};
+use super::records::{self, min_body_bytes, op, ChunkRecord, Record, MAGIC, PREFIX_BYTES};
 
 /// Largest uncompressed chunk accepted: 16 × the writer's chunk size
 /// ([`super::writer::CHUNK_SIZE_BYTES`], 4 MiB), room for one oversized message past the
@@ -60,7 +60,10 @@ impl std::fmt::Display for Skipped {
 #[derive(Debug)]
 pub enum Item<'a> {
     /// A record outside chunks (header, metadata, summary records, footer, …).
-    Record { offset: u64, record: Record<'a> },
+    Record {
+        offset: u64,
+        record: Record<'a>,
+    },
     /// A schema, channel or message record from the chunk at `chunk_offset`.
     InChunk {
         chunk_offset: u64,
@@ -193,6 +196,10 @@ impl<R: Read + Seek> Scanner<R> {
                 "record 0x{opcode:02X} claims {body_len} bytes, more than the {MAX_RECORD_BYTES} accepted"
             ));
         }
+        if opcode == op::CHUNK {
+            self.chunk_framing(pos, body_len)
+                .map_err(|e| format!("record 0x06: {e}"))?;
+        }
         let Self {
             window,
             chunk,
@@ -213,6 +220,40 @@ impl<R: Read + Seek> Scanner<R> {
         let next = pos + PREFIX_BYTES + body_len;
         self.probed = Some((pos, next));
         Ok(next)
+    }
+
+    /// Checks a chunk's fixed fields against its record length before its body is read, so
+    /// that a false candidate met while resynchronising costs no large read.
+    fn chunk_framing(&mut self, pos: u64, body_len: u64) -> Result<(), String> {
+        /// Start and end time, uncompressed size and CRC, compression string length.
+        const FIXED: u64 = 8 + 8 + 8 + 4 + 4;
+        let head = self
+            .window
+            .get(pos + PREFIX_BYTES, FIXED)
+            .map_err(|e| format!("read error: {e}"))?
+            .unwrap_or_default();
+        let name_len = head
+            .get(28..32)
+            .and_then(|b| b.try_into().ok())
+            .map_or(u64::MAX, |b| u64::from(u32::from_le_bytes(b)));
+        let expected = name_len
+            .checked_add(FIXED + 8)
+            .filter(|&n| n <= body_len)
+            .ok_or_else(|| {
+                format!("compression name of {name_len} bytes in a {body_len}-byte chunk")
+            })?;
+        let size = self
+            .window
+            .get(pos + PREFIX_BYTES + expected - 8, 8)
+            .map_err(|e| format!("read error: {e}"))?
+            .and_then(|b| b.try_into().ok())
+            .map_or(u64::MAX, u64::from_le_bytes);
+        if size != body_len - expected {
+            return Err(format!(
+                "chunk records field of {size} bytes in a {body_len}-byte chunk"
+            ));
+        }
+        Ok(())
     }
 
     /// The first offset from `from` on where a record passes [`Self::probe`], else the end
@@ -457,7 +498,10 @@ impl<R: Read + Seek> Window<R> {
             if k == 0 && self.start + self.buf.len() as u64 == have_end {
                 return Err(io::Error::new(
                     io::ErrorKind::UnexpectedEof,
-                    format!("file ended at offset {have_end}, expected {} bytes", self.len),
+                    format!(
+                        "file ended at offset {have_end}, expected {} bytes",
+                        self.len
+                    ),
                 ));
             }
         }
@@ -470,7 +514,6 @@ impl<R: Read + Seek> Window<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::run::records::op;
     use std::io::Cursor;
 
     fn record(opcode: u8, body: &[u8]) -> Vec<u8> {
@@ -555,7 +598,9 @@ mod tests {
         f[at[3] + 80] ^= 0x10;
         f[at[6] + 8] ^= 0x01;
         let (seqs, skipped) = read(&f);
-        let want: Vec<u32> = (0..100).filter(|s| !(30..40).contains(s) && !(60..70).contains(s)).collect();
+        let want: Vec<u32> = (0..100)
+            .filter(|s| !(30..40).contains(s) && !(60..70).contains(s))
+            .collect();
         assert_eq!(seqs, want);
         assert_eq!(skipped.len(), 2, "{skipped:?}");
         assert_eq!(skipped[0].offset, at[3] as u64);
@@ -573,7 +618,12 @@ mod tests {
         d.extend_from_slice(&f[b..]);
         let (seqs, skipped) = read(&d);
         assert_eq!(seqs, (0..100).collect::<Vec<_>>());
-        assert!(skipped.iter().any(|s| s.reason.contains("copy of the chunk")), "{skipped:?}");
+        assert!(
+            skipped
+                .iter()
+                .any(|s| s.reason.contains("copy of the chunk")),
+            "{skipped:?}"
+        );
     }
 
     #[test]
@@ -586,7 +636,12 @@ mod tests {
         let mut z = f.clone();
         z[at[4]..at[4] + 20].fill(0);
         let (seqs, _) = read(&z);
-        assert_eq!(seqs, (0..100).filter(|s| !(40..50).contains(s)).collect::<Vec<_>>());
+        assert_eq!(
+            seqs,
+            (0..100)
+                .filter(|s| !(40..50).contains(s))
+                .collect::<Vec<_>>()
+        );
     }
 
     #[test]
