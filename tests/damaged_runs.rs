@@ -90,8 +90,12 @@ fn damage(intact: &[u8], rng: &mut Rng, i: u64) -> (Vec<u8>, Damage) {
     let mut b = intact.to_vec();
     let d = match i % 4 {
         0 => {
-            // Mostly a few flips (their loss is bounded below); every fourth copy 200.
-            let n = if i % 16 == 0 { 200 } else { 1 + rng.below(4) };
+            // Mostly a few flips (their loss is bounded below); every fourth flipped copy 200.
+            let n = if i.is_multiple_of(16) {
+                200
+            } else {
+                1 + rng.below(4)
+            };
             for _ in 0..n {
                 let k = rng.below(b.len());
                 b[k] ^= 1 << rng.below(8);

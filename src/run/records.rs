@@ -182,7 +182,7 @@ impl<'a> Body<'a> {
     /// A `uint32` byte length and entries of `entry` bytes each.
     fn fixed_array(&mut self, entry: u64, field: &'static str) -> Result<(), ParseError> {
         let b = self.bytes32(field)?;
-        if b.len() as u64 % entry != 0 {
+        if !(b.len() as u64).is_multiple_of(entry) {
             return Err(ParseError::Short {
                 field,
                 need: entry - b.len() as u64 % entry,
