@@ -219,6 +219,18 @@ pub struct GroundScratch {
     /// Signed distance per candidate (same order).
     pub dist: Vec<f64>,
     pub segments: Vec<GroundSegment>,
+    /// Lateral position and height per candidate (same order), gathered once so that the
+    /// sampler's inlier counts run over contiguous memory.
+    pub y_m: Vec<f64>,
+    pub z_m: Vec<f64>,
+}
+
+/// Points of `ys`/`zs` within `d` of `line` (as [`Line2::signed_distance`], same arithmetic).
+fn count_within(ys: &[f64], zs: &[f64], line: &Line2, d: f64) -> u32 {
+    ys.iter()
+        .zip(zs)
+        .map(|(&y, &z)| u32::from(line.signed_distance(y, z).abs() < d))
+        .sum()
 }
 
 /// Algorithm 2 on the ground candidates of `points`, then the inlier-run analysis; the
@@ -237,10 +249,15 @@ pub fn fit_ground(
         scratch.segments.clear();
         return None;
     }
-    let pt = |i: usize| {
-        let p = &points[cand[i] as usize];
-        (p.y_m, p.z_m)
-    };
+    scratch.y_m.clear();
+    scratch.z_m.clear();
+    for &k in cand {
+        let p = &points[k as usize];
+        scratch.y_m.push(p.y_m);
+        scratch.z_m.push(p.z_m);
+    }
+    let (ys, zs) = (&scratch.y_m[..n], &scratch.z_m[..n]);
+    let pt = |i: usize| (ys[i], zs[i]);
     // 1–3: sample two points, fit, count, keep the model with most inliers.
     let mut rng = SplitMix64::new(cfg.seed);
     let mut best: Option<(u32, Line2)> = None;
@@ -253,12 +270,7 @@ pub fn fit_ground(
         if line.nz < min_nz {
             continue;
         }
-        let count = (0..n)
-            .filter(|&i| {
-                let (y, z) = pt(i);
-                line.signed_distance(y, z).abs() < cfg.inlier_distance_m
-            })
-            .count() as u32;
+        let count = count_within(ys, zs, &line, cfg.inlier_distance_m);
         if best.is_none_or(|(c, _)| count > c) {
             best = Some((count, line));
         }

@@ -30,6 +30,37 @@ pub const STRETCH_M: f64 = 50.0;
 /// A line missing from a stretch is predicted when seen within this before and after it, m.
 const PREDICT_SPAN_M: f64 = 100.0;
 
+/// The sections sorted by chainage, so that a stretch finds its own without scanning the
+/// whole run (a 10-minute run has 30 000 sections and 200 stretches).
+struct ChainageIndex(Vec<(f64, usize)>);
+
+impl ChainageIndex {
+    /// From the sections' chainages (index-aligned); sections without one are left out.
+    fn new(chain: &[Option<f64>]) -> Self {
+        let mut v: Vec<(f64, usize)> = chain
+            .iter()
+            .enumerate()
+            .filter_map(|(k, c)| c.filter(|c| !c.is_nan()).map(|c| (c, k)))
+            .collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        Self(v)
+    }
+
+    /// `(chainage, section)` with `lo ≤ chainage < hi`.
+    fn within(&self, lo: f64, hi: f64) -> &[(f64, usize)] {
+        let a = self.0.partition_point(|&(c, _)| c < lo);
+        let b = self.0.partition_point(|&(c, _)| c < hi).max(a);
+        &self.0[a..b]
+    }
+
+    /// Sections with `lo ≤ chainage < hi`, in run order.
+    fn in_order(&self, lo: f64, hi: f64) -> Vec<usize> {
+        let mut k: Vec<usize> = self.within(lo, hi).iter().map(|&(_, k)| k).collect();
+        k.sort_unstable();
+        k
+    }
+}
+
 /// A road boundary face in one stretch.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CurbFace {
@@ -157,14 +188,13 @@ pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
         from = end;
     }
     let first = from;
+    let by_chainage = ChainageIndex::new(&chain);
     while from < end {
         let to = (from + STRETCH_M).min(end);
-        let near: Vec<_> = survey
-            .sections
-            .iter()
-            .zip(&chain)
-            .filter(|(_, c)| c.is_some_and(|c| c >= from && c < to))
-            .map(|(s, _)| s)
+        let near: Vec<_> = by_chainage
+            .in_order(from, to)
+            .into_iter()
+            .map(|k| &survey.sections[k])
             .collect();
         // Line tracks running in the stretch, or the whole run's lines where none does.
         let mut ys: Vec<f64> = lines
@@ -180,11 +210,11 @@ pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
             .filter(|&w| ys.iter().all(|&y| (y - w).abs() >= lanes::SAME_LINE_M))
             .filter(|&w| {
                 let seen = |lo: f64, hi: f64| {
-                    survey.sections.iter().zip(&chain).any(|(s, c)| {
-                        c.is_some_and(|c| c >= lo && c < hi)
-                            && s.stripes
-                                .iter()
-                                .any(|st| st.is_line && (st.stripe.centre_y_m() - w).abs() < 0.15)
+                    by_chainage.within(lo, hi).iter().any(|&(_, k)| {
+                        survey.sections[k]
+                            .stripes
+                            .iter()
+                            .any(|st| st.is_line && (st.stripe.centre_y_m() - w).abs() < 0.15)
                     })
                 };
                 (from <= first + 1.0 || seen(from - PREDICT_SPAN_M, from))
@@ -277,5 +307,35 @@ pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
         lines,
         markings,
         unobserved,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use roadscan::monitor::ground::SplitMix64;
+
+    #[test]
+    fn the_chainage_index_finds_what_a_scan_of_every_section_finds() {
+        let mut rng = SplitMix64::new(11);
+        // A run that stops, reverses and has sections without chainage.
+        let chain: Vec<Option<f64>> = (0..2000)
+            .map(|_| match rng.below(10) {
+                0 => None,
+                1 => Some(f64::NAN),
+                _ => Some(rng.below(500_000) as f64 / 1000.0 - 20.0),
+            })
+            .collect();
+        let index = ChainageIndex::new(&chain);
+        for _ in 0..200 {
+            let lo = rng.below(600_000) as f64 / 1000.0 - 50.0;
+            let hi = lo + rng.below(120_000) as f64 / 1000.0;
+            let want: Vec<usize> = (0..chain.len())
+                .filter(|&k| chain[k].is_some_and(|c| c >= lo && c < hi))
+                .collect();
+            assert_eq!(index.in_order(lo, hi), want, "{lo}…{hi}");
+            assert_eq!(index.within(lo, hi).len(), want.len());
+        }
+        assert!(index.in_order(10.0, 5.0).is_empty(), "an empty range");
     }
 }

@@ -90,14 +90,27 @@ struct Hit {
     width: f64,
 }
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 struct Track {
     hits: Vec<Hit>,
+    /// Sum of the hits' `y`, in hit order (as `Iterator::sum`, from −0.0): the mean is asked
+    /// for every stripe of every scan, and a line kilometres long has tens of thousands.
+    y_sum: f64,
 }
 
 impl Track {
+    fn new(hit: Hit) -> Self {
+        Self {
+            hits: vec![hit],
+            y_sum: -0.0 + hit.y,
+        }
+    }
+    fn push(&mut self, hit: Hit) {
+        self.y_sum += hit.y;
+        self.hits.push(hit);
+    }
     fn y(&self) -> f64 {
-        self.hits.iter().map(|h| h.y).sum::<f64>() / self.hits.len().max(1) as f64
+        self.y_sum / self.hits.len().max(1) as f64
     }
     fn last_s(&self) -> f64 {
         self.hits.last().map_or(f64::MIN, |h| h.s)
@@ -163,8 +176,8 @@ pub fn track(
                 continue;
             }
             match tracks.iter_mut().find(|t| (t.y() - hit.y).abs() < GATE_M) {
-                Some(t) => t.hits.push(hit),
-                None => tracks.push(Track { hits: vec![hit] }),
+                Some(t) => t.push(hit),
+                None => tracks.push(Track::new(hit)),
             }
         }
         let (alive, dead): (Vec<_>, Vec<_>) = tracks
