@@ -16,6 +16,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::beams::{self, Beam, BeamTable};
+
 /// Where a scanner sits on the vehicle and how it is turned (scan plane = cross-section).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Mounting {
@@ -107,7 +109,7 @@ pub struct PolarScan<'a> {
 }
 
 /// One valid measurement in the vehicle frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScanPoint {
     /// Beam index in the scan.
     pub index: u32,
@@ -121,10 +123,49 @@ pub struct ScanPoint {
     pub range_m: f32,
     /// Vehicle-frame beam direction, degrees in [0, 360) (270 = straight down).
     pub direction_deg: f32,
+    /// `cos`, `sin` of `direction_deg` (from the beam table, [`super::beams`]): the unit
+    /// vector along the beam, needed per point by the spot and stripe corrections.
+    pub direction_cos: f64,
+    pub direction_sin: f64,
+}
+
+impl Default for ScanPoint {
+    fn default() -> Self {
+        Self {
+            index: 0,
+            y_m: 0.0,
+            z_m: 0.0,
+            remission: 0.0,
+            range_m: 0.0,
+            direction_deg: 0.0,
+            direction_cos: 1.0,
+            direction_sin: 0.0,
+        }
+    }
+}
+
+impl ScanPoint {
+    /// The point of beam `index` at `range_m` along `beam` from the scanner mounted as `t`.
+    pub fn on_beam(index: u32, range_m: f32, remission: f32, beam: &Beam, t: &Transform2) -> Self {
+        let r64 = f64::from(range_m);
+        let (y_m, z_m) = t.apply(r64 * beam.device_cos, r64 * beam.device_sin);
+        Self {
+            index,
+            y_m,
+            z_m,
+            remission,
+            range_m,
+            direction_deg: beam.direction_deg,
+            direction_cos: beam.direction_cos,
+            direction_sin: beam.direction_sin,
+        }
+    }
+
 }
 
 /// Algorithm 1: every beam with an echo, in the vehicle frame, appended to `out` (cleared
-/// first, so a caller's buffer is reused and nothing is allocated once it is warm).
+/// first, so a caller's buffer is reused and nothing is allocated once it is warm). Computes
+/// each beam's trigonometry; [`to_vehicle_with`] takes it from a table instead.
 pub fn to_vehicle(
     scan: &PolarScan<'_>,
     vehicle_from_scanner: &Transform2,
@@ -135,18 +176,32 @@ pub fn to_vehicle(
         if !(r > 0.0 && r.is_finite()) {
             continue;
         }
-        let alpha_deg = scan.start_angle_deg + i as f64 * scan.step_deg;
-        let (s, c) = alpha_deg.to_radians().sin_cos();
-        let r64 = f64::from(r);
-        let (y_m, z_m) = vehicle_from_scanner.apply(r64 * c, r64 * s);
-        out.push(ScanPoint {
-            index: i as u32,
-            y_m,
-            z_m,
-            remission: scan.remission.get(i).copied().unwrap_or(f32::NAN),
-            range_m: r,
-            direction_deg: vehicle_from_scanner.beam_direction_deg(alpha_deg) as f32,
-        });
+        let b = beams::beam(
+            vehicle_from_scanner,
+            beams::device_deg(scan.start_angle_deg, scan.step_deg, i),
+        );
+        let rem = scan.remission.get(i).copied().unwrap_or(f32::NAN);
+        out.push(ScanPoint::on_beam(i as u32, r, rem, &b, vehicle_from_scanner));
+    }
+}
+
+/// [`to_vehicle`] with the beams' trigonometry from `table` (computed once per scanner
+/// layout): the same points, bit for bit.
+pub fn to_vehicle_with(
+    scan: &PolarScan<'_>,
+    vehicle_from_scanner: &Transform2,
+    table: &mut BeamTable,
+    out: &mut Vec<ScanPoint>,
+) {
+    out.clear();
+    let n = scan.ranges_m.len();
+    let beams = table.get(vehicle_from_scanner, scan.start_angle_deg, scan.step_deg, n);
+    for (i, (&r, b)) in scan.ranges_m.iter().zip(beams).enumerate() {
+        if !(r > 0.0 && r.is_finite()) {
+            continue;
+        }
+        let rem = scan.remission.get(i).copied().unwrap_or(f32::NAN);
+        out.push(ScanPoint::on_beam(i as u32, r, rem, b, vehicle_from_scanner));
     }
 }
 

@@ -95,14 +95,14 @@ impl Stripe {
 
 /// The beam's origin (the scanner), from the point, its range and direction.
 fn origin_of(p: &ScanPoint) -> (f64, f64) {
-    let (s, c) = f64::from(p.direction_deg).to_radians().sin_cos();
+    let (s, c) = (p.direction_sin, p.direction_cos);
     let r = f64::from(p.range_m);
     (p.y_m - r * c, p.z_m - r * s)
 }
 
-/// Where the ray from `o` at `dir_rad` meets `line`, with its range and `cos i`.
-fn on_line(o: (f64, f64), dir_rad: f64, line: &Line2) -> Option<(f64, f64, f64)> {
-    let (s, c) = dir_rad.sin_cos();
+/// Where the ray from `o` along `(c, s)` (cosine, sine of its direction) meets `line`, with
+/// its range and `cos i`.
+fn on_line(o: (f64, f64), (c, s): (f64, f64), line: &Line2) -> Option<(f64, f64, f64)> {
     let den = line.ny * c + line.nz * s;
     if den.abs() < 1e-9 {
         return None;
@@ -116,21 +116,25 @@ pub fn first_echo(p: &ScanPoint, line: &Line2, spot: &SpotConfig) -> (f64, f64) 
     let o = origin_of(p);
     let d = f64::from(p.direction_deg).to_radians();
     let eps = spot.half_angle_rad(f64::from(p.range_m).max(0.1));
-    let Some(centre) = on_line(o, d, line) else {
+    let Some(centre) = on_line(o, (p.direction_cos, p.direction_sin), line) else {
         return (p.y_m, 1.0);
     };
-    let (a, edge) = [d - eps, d + eps]
+    // The edge rays' (cos, sin); the centre's from the beam table.
+    let (cos_a, edge) = [d - eps, d + eps]
         .into_iter()
-        .filter_map(|a| on_line(o, a, line).map(|h| (a, h)))
-        .chain([(d, centre)])
+        .filter_map(|a| {
+            let (s, c) = a.sin_cos();
+            on_line(o, (c, s), line).map(|h| (c, h))
+        })
+        .chain([(p.direction_cos, centre)])
         .min_by(|x, y| x.1 .1.total_cmp(&y.1 .1))
-        .unwrap_or((d, centre));
+        .unwrap_or((p.direction_cos, centre));
     // The measured range belongs to that ray: undo the spot correction (which moved the
     // point out to the centre ray's road point, `r·cos(i−ε)/cos i`) and place the paint
     // along the edge ray at it. At grazing incidence this is less sensitive than meeting
     // the fitted road line: a height error δz moves that by δz/tan(elevation).
     let r_first = f64::from(p.range_m) * centre.2 / edge.2.max(1e-3);
-    (o.0 + r_first * a.cos(), edge.2.max(0.05))
+    (o.0 + r_first * cos_a, edge.2.max(0.05))
 }
 
 /// Per road beam: first-echo position, reflectivity.

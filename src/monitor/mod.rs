@@ -15,6 +15,7 @@
 //! assert!(monitor.process(&scan).ground.is_none());
 //! ```
 
+pub mod beams;
 pub mod cartesian;
 pub mod curbs;
 pub mod fade;
@@ -31,7 +32,8 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::sensors::lms::ScanData;
-use cartesian::{to_vehicle, vehicle_from_scanner, Mounting, PolarScan, ScanPoint, Transform2};
+use beams::BeamTable;
+use cartesian::{to_vehicle_with, vehicle_from_scanner, Mounting, PolarScan, ScanPoint, Transform2};
 use curbs::{find_boundary, Boundary, CurbConfig, Side};
 use fade::FadeConfig;
 use fuzzy::{FuzzyConfig, StripeFeatures};
@@ -132,6 +134,7 @@ struct Track {
 pub struct Monitor {
     cfg: MonitorConfig,
     vehicle_from_scanner: Transform2,
+    beams: BeamTable,
     scratch: GroundScratch,
     road: Vec<u32>,
     spot_scratch: Vec<f64>,
@@ -153,6 +156,7 @@ impl Monitor {
     pub fn new(cfg: MonitorConfig) -> Self {
         Self {
             vehicle_from_scanner: vehicle_from_scanner(&cfg.mounting),
+            beams: BeamTable::default(),
             cfg,
             scratch: GroundScratch::default(),
             road: Vec::new(),
@@ -222,7 +226,12 @@ impl Monitor {
         self.scan_no += 1;
         let cfg = self.cfg;
         let out = &mut self.out;
-        to_vehicle(scan, &self.vehicle_from_scanner, &mut out.points);
+        to_vehicle_with(
+            scan,
+            &self.vehicle_from_scanner,
+            &mut self.beams,
+            &mut out.points,
+        );
         out.ground = fit_ground(&out.points, &cfg.ground, cfg.vehicle_y_m, &mut self.scratch);
         let origin = self.vehicle_from_scanner.origin();
         if let Some(g0) = out.ground {

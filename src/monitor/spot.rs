@@ -55,7 +55,7 @@ impl SpotConfig {
 
 /// Moves a point along its beam to `range_m`.
 fn set_range(p: &mut ScanPoint, origin: (f64, f64), range_m: f64) {
-    let (s, c) = f64::from(p.direction_deg).to_radians().sin_cos();
+    let (s, c) = (p.direction_sin, p.direction_cos);
     p.y_m = origin.0 + range_m * c;
     p.z_m = origin.1 + range_m * s;
     p.range_m = range_m as f32;
@@ -63,14 +63,14 @@ fn set_range(p: &mut ScanPoint, origin: (f64, f64), range_m: f64) {
 
 /// Incidence of a beam on a surface with normal `(ny, nz)`, rad.
 fn incidence(p: &ScanPoint, ny: f64, nz: f64) -> f64 {
-    let (s, c) = f64::from(p.direction_deg).to_radians().sin_cos();
+    let (s, c) = (p.direction_sin, p.direction_cos);
     (c * ny + s * nz).abs().min(1.0).acos()
 }
 
 /// Lateral position of `p` once its first echo is put back at the spot's centre on a
 /// surface of `line`'s direction (e.g. a kerb face), m.
 pub fn corrected_y_on(p: &ScanPoint, line: &Line2, cfg: &SpotConfig) -> f64 {
-    let c = f64::from(p.direction_deg).to_radians().cos();
+    let c = p.direction_cos;
     let r = f64::from(p.range_m);
     let origin_y = p.y_m - r * c;
     origin_y + cfg.true_range_m(r, incidence(p, line.ny, line.nz)) * c
@@ -89,16 +89,17 @@ pub fn on_face(points: &[ScanPoint], k: usize, line: &Line2) -> bool {
     let Some(q) = points.get(k) else {
         return false;
     };
-    [q.index.wrapping_sub(1), q.index + 1].into_iter().any(|n| {
-        points
-            .binary_search_by_key(&n, |x| x.index)
-            .ok()
-            .and_then(|j| points.get(j))
-            .is_some_and(|x| {
-                line.signed_distance(x.y_m, x.z_m) > FACE_RISE_M
-                    && (x.y_m - q.y_m).abs() < FACE_RUN_M
-            })
-    })
+    // Beam order with strictly increasing indices: a neighbouring beam, if it has an echo,
+    // is the next point over (no search needed).
+    let before = k.checked_sub(1).and_then(|j| points.get(j));
+    let after = points.get(k + 1);
+    [
+        before.filter(|x| x.index.wrapping_add(1) == q.index),
+        after.filter(|x| x.index == q.index.wrapping_add(1)),
+    ]
+    .into_iter()
+    .flatten()
+    .any(|x| line.signed_distance(x.y_m, x.z_m) > FACE_RISE_M && (x.y_m - q.y_m).abs() < FACE_RUN_M)
 }
 
 /// Corrects the points `idx` lying on `line` (e.g. the road). Points at the foot of a face
@@ -305,6 +306,8 @@ mod tests {
                 remission: f32::NAN,
                 range_m: r as f32,
                 direction_deg: dir as f32,
+                direction_cos: c,
+                direction_sin: s,
             });
             hit.push(strips[j].2);
         }

@@ -259,7 +259,7 @@ impl Live {
                         z_m,
                         remission,
                         range_m: r as f32,
-                        direction_deg: 0.0,
+                        ..ScanPoint::default()
                     });
                 }
                 decimate(&self.points, &mut sc.view.points);
