@@ -160,7 +160,6 @@ impl ScanPoint {
             direction_sin: beam.direction_sin,
         }
     }
-
 }
 
 /// Algorithm 1: every beam with an echo, in the vehicle frame, appended to `out` (cleared
@@ -181,7 +180,13 @@ pub fn to_vehicle(
             beams::device_deg(scan.start_angle_deg, scan.step_deg, i),
         );
         let rem = scan.remission.get(i).copied().unwrap_or(f32::NAN);
-        out.push(ScanPoint::on_beam(i as u32, r, rem, &b, vehicle_from_scanner));
+        out.push(ScanPoint::on_beam(
+            i as u32,
+            r,
+            rem,
+            &b,
+            vehicle_from_scanner,
+        ));
     }
 }
 
@@ -201,7 +206,13 @@ pub fn to_vehicle_with(
             continue;
         }
         let rem = scan.remission.get(i).copied().unwrap_or(f32::NAN);
-        out.push(ScanPoint::on_beam(i as u32, r, rem, b, vehicle_from_scanner));
+        out.push(ScanPoint::on_beam(
+            i as u32,
+            r,
+            rem,
+            b,
+            vehicle_from_scanner,
+        ));
     }
 }
 

@@ -225,12 +225,32 @@ pub struct GroundScratch {
     pub z_m: Vec<f64>,
 }
 
-/// Points of `ys`/`zs` within `d` of `line` (as [`Line2::signed_distance`], same arithmetic).
-fn count_within(ys: &[f64], zs: &[f64], line: &Line2, d: f64) -> u32 {
-    ys.iter()
-        .zip(zs)
-        .map(|(&y, &z)| u32::from(line.signed_distance(y, z).abs() < d))
-        .sum()
+/// Points of `ys`/`zs` within `d` of `line` (as [`Line2::signed_distance`], same arithmetic),
+/// if more than `to_beat`; `None` as soon as the points left could not make up the
+/// difference (most sampled lines are not the road, and are given up early).
+fn count_beating(
+    ys: &[f64],
+    zs: &[f64],
+    line: &Line2,
+    d: f64,
+    to_beat: Option<u32>,
+) -> Option<u32> {
+    /// Points counted between checks: a block the compiler keeps branch-free.
+    const BLOCK: usize = 32;
+    let mut count = 0u32;
+    let mut left = ys.len().min(zs.len());
+    for (yb, zb) in ys.chunks(BLOCK).zip(zs.chunks(BLOCK)) {
+        count += yb
+            .iter()
+            .zip(zb)
+            .map(|(&y, &z)| u32::from(line.signed_distance(y, z).abs() < d))
+            .sum::<u32>();
+        left -= yb.len();
+        if to_beat.is_some_and(|c| count as usize + left <= c as usize) {
+            return None;
+        }
+    }
+    Some(count)
 }
 
 /// Algorithm 2 on the ground candidates of `points`, then the inlier-run analysis; the
@@ -270,8 +290,10 @@ pub fn fit_ground(
         if line.nz < min_nz {
             continue;
         }
-        let count = count_within(ys, zs, &line, cfg.inlier_distance_m);
-        if best.is_none_or(|(c, _)| count > c) {
+        // The most inliers wins (a later line only with strictly more).
+        if let Some(count) =
+            count_beating(ys, zs, &line, cfg.inlier_distance_m, best.map(|(c, _)| c))
+        {
             best = Some((count, line));
         }
     }

@@ -33,7 +33,9 @@ use thiserror::Error;
 
 use crate::sensors::lms::ScanData;
 use beams::BeamTable;
-use cartesian::{to_vehicle_with, vehicle_from_scanner, Mounting, PolarScan, ScanPoint, Transform2};
+use cartesian::{
+    to_vehicle_with, vehicle_from_scanner, Mounting, PolarScan, ScanPoint, Transform2,
+};
 use curbs::{find_boundary, Boundary, CurbConfig, Side};
 use fade::FadeConfig;
 use fuzzy::{FuzzyConfig, StripeFeatures};
