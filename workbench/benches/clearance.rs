@@ -1,5 +1,7 @@
-//! `clearance` + `road` on a 10-minute emulated run, against the budget of ≥ 60× faster than
-//! the run lasted (DESIGN.md "Budgets").
+//! `process` on a 10-minute emulated run — one read, then clearance and the road inventory side
+//! by side, as `roadscan-workbench process` does them — against the budget of ≥ 300× faster
+//! than the run lasted and ≤ 200 MB (DESIGN.md "Budgets"; the acceptance check
+//! `checks/process-speed` times the binary itself).
 //!
 //! The run: an 11 km two-lane road driven at 65 km/h (≈ 10 min), repeating every 1.1 km the
 //! shipped scenes' APB and tunnel (moore-park-tunnel), footbridge (pedestrian-bridge) and
@@ -8,16 +10,17 @@
 //! `target/roadscan-bench/` (the name carries a hash of the scene and emulator settings).
 //!
 //! Throughput is declared as the run's duration in ms, so criterion's `Kelem/s` figure *is*
-//! the ratio run duration / processing time (1 Kelem/s = 1 s of run per s).
+//! the ratio run duration / processing time (1 Kelem/s = 1 s of run per s; 300× is
+//! 300 Kelem/s). The peak resident memory of one `process` is printed before the timing
+//! (`VmHWM` of this process, Linux).
 
 use std::path::{Path, PathBuf};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use roadscan::monitor::fade::FadeConfig;
 use roadscan::sim::{Scene, SimSettings, World};
 use roadscan_workbench::calibration::CalibrationChoice;
 use roadscan_workbench::clearance::clearance;
-use roadscan_workbench::inventory::inventory;
+use roadscan_workbench::inventory::{inventory_with, InventoryConfig};
 use roadscan_workbench::reduce::Needs;
 use roadscan_workbench::survey::{collect_run_with, CollectOptions, Survey};
 
@@ -143,41 +146,53 @@ fn read(run: &Path, needs: Needs) -> Survey {
     collect_run_with(run, &CalibrationChoice::default(), &options).expect("run")
 }
 
+/// `process` without its output files: one read, the two analyses on a core each.
+fn process(run: &Path) -> (usize, usize) {
+    let survey = read(run, Needs::default());
+    let cfg = InventoryConfig::default();
+    let (s, inv) = rayon::join(
+        || clearance(&survey, Some(4.3)),
+        || inventory_with(&survey, &cfg),
+    );
+    (s.len(), inv.lines.len())
+}
+
+/// Peak resident set of this process so far, MB (`VmHWM`, Linux); `None` elsewhere.
+fn peak_resident_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb / 1024.0)
+}
+
 fn bench(c: &mut Criterion) {
     let run = long_run();
     let survey = read(&run, Needs::default());
     let duration_s = survey.duration_s;
-    let structures = clearance(&survey, Some(4.3));
     eprintln!(
-        "run: {} s, {} LMS111 + {} LMS400 scans, {} structures found",
+        "run: {} s, {} LMS111 + {} LMS400 scans",
         duration_s.round(),
         survey.input.lms111_scans,
         survey.input.lms400_scans,
-        structures.len()
     );
     drop(survey);
+    let (structures, lines) = process(&run);
+    eprintln!(
+        "process: {structures} structures, {lines} lines; peak resident {} (budget 200 MB)",
+        peak_resident_mb().map_or("unknown".into(), |mb| format!("{mb:.0} MB"))
+    );
     let mut g = c.benchmark_group("ten_minute_run");
+    g.sample_size(10);
     g.throughput(Throughput::Elements((duration_s * 1e3) as u64));
+    g.bench_function("process", |b| b.iter(|| process(&run)));
     g.bench_function("collect", |b| {
         b.iter(|| read(&run, Needs::default()).sections.len())
-    });
-    g.bench_function("clearance_and_road_one_read", |b| {
-        b.iter(|| {
-            // As `process` does it: one read, the two analyses side by side.
-            let survey = read(&run, Needs::default());
-            let (s, inv) = rayon::join(
-                || clearance(&survey, Some(4.3)),
-                || inventory(&survey, &FadeConfig::default()),
-            );
-            (s.len(), inv.lines.len())
-        })
-    });
-    g.bench_function("clearance_then_road_two_reads", |b| {
-        b.iter(|| {
-            let s = clearance(&read(&run, Needs::default()), Some(4.3));
-            let inv = inventory(&read(&run, Needs { lms400: false }), &FadeConfig::default());
-            (s.len(), inv.lines.len())
-        })
     });
     g.finish();
 }

@@ -9,6 +9,7 @@
 //! dropping their results, so every scan meets the tracks it would meet in one sequential
 //! pass (to the tracks' exponential smoothing, 0.8^64 ≈ 10⁻⁶ of a stripe's jitter).
 
+use roadscan::monitor::beams::BeamTable;
 use roadscan::monitor::cartesian::{vehicle_from_scanner, Transform2};
 use roadscan::monitor::{Monitor, MonitorConfig};
 use roadscan::sensors::lms::lms400::LMS400_DISTANCE_SCALING_PER_M;
@@ -145,49 +146,30 @@ pub fn monitor_config(cal: &Calibration) -> MonitorConfig {
     }
 }
 
-/// Beam directions of the last LMS400 scan layout: the scanner's angles do not change
-/// within a run, so the sines and cosines are computed once, not per scan.
-#[derive(Debug, Default)]
-struct BeamTable {
-    key: Option<(i32, u16)>,
-    /// `(cos α, sin α)` per beam.
-    cos_sin: Vec<(f64, f64)>,
-}
-
-impl BeamTable {
-    fn directions(&mut self, scan: &Lms400Scan) -> &[(f64, f64)] {
-        let key = (scan.start_angle_1e4deg, scan.angular_step_1e4deg);
-        if self.key != Some(key) || self.cos_sin.len() < scan.distances.len() {
-            let start_deg = f64::from(scan.start_angle_1e4deg) / 1e4;
-            let step_deg = f64::from(scan.angular_step_1e4deg) / 1e4;
-            self.cos_sin = (0..scan.distances.len())
-                .map(|i| {
-                    let (s, c) = (start_deg + i as f64 * step_deg).to_radians().sin_cos();
-                    (c, s)
-                })
-                .collect();
-            self.key = Some(key);
-        }
-        &self.cos_sin
-    }
-}
-
-/// Overhead echoes of one LMS400 scan (Algorithm 1 with the cached beam directions).
+/// Overhead echoes of one LMS400 scan (Algorithm 1 with the beam directions from `table`:
+/// the scanner's angles do not change within a run, so they are computed once, not per scan).
 fn lms400_overhead(
     scan: &Lms400Scan,
     table: &mut BeamTable,
     vehicle_from_scanner: &Transform2,
 ) -> Vec<OverheadPoint> {
     let scale = f64::from(scan.distance_scaling) / LMS400_DISTANCE_SCALING_PER_M;
-    let dirs = table.directions(scan);
+    let start_deg = f64::from(scan.start_angle_1e4deg) / 1e4;
+    let step_deg = f64::from(scan.angular_step_1e4deg) / 1e4;
+    let beams = table.get(
+        vehicle_from_scanner,
+        start_deg,
+        step_deg,
+        scan.distances.len(),
+    );
     let mut out = Vec::new();
-    for (i, (&d, &(c, s))) in scan.distances.iter().zip(dirs).enumerate() {
+    for (i, (&d, b)) in scan.distances.iter().zip(beams).enumerate() {
         let r = (f64::from(d) * scale) as f32;
         if !(r > 0.0 && r.is_finite()) {
             continue;
         }
         let r64 = f64::from(r);
-        let (y_m, z_m) = vehicle_from_scanner.apply(r64 * c, r64 * s);
+        let (y_m, z_m) = vehicle_from_scanner.apply(r64 * b.device_cos, r64 * b.device_sin);
         if z_m > MIN_OVERHEAD_M {
             out.push(OverheadPoint {
                 y_m: y_m as f32,
