@@ -219,6 +219,38 @@ pub struct GroundScratch {
     /// Signed distance per candidate (same order).
     pub dist: Vec<f64>,
     pub segments: Vec<GroundSegment>,
+    /// Lateral position and height per candidate (same order), gathered once so that the
+    /// sampler's inlier counts run over contiguous memory.
+    pub y_m: Vec<f64>,
+    pub z_m: Vec<f64>,
+}
+
+/// Points of `ys`/`zs` within `d` of `line` (as [`Line2::signed_distance`], same arithmetic),
+/// if more than `to_beat`; `None` as soon as the points left could not make up the
+/// difference (most sampled lines are not the road, and are given up early).
+fn count_beating(
+    ys: &[f64],
+    zs: &[f64],
+    line: &Line2,
+    d: f64,
+    to_beat: Option<u32>,
+) -> Option<u32> {
+    /// Points counted between checks: a block the compiler keeps branch-free.
+    const BLOCK: usize = 32;
+    let mut count = 0u32;
+    let mut left = ys.len().min(zs.len());
+    for (yb, zb) in ys.chunks(BLOCK).zip(zs.chunks(BLOCK)) {
+        count += yb
+            .iter()
+            .zip(zb)
+            .map(|(&y, &z)| u32::from(line.signed_distance(y, z).abs() < d))
+            .sum::<u32>();
+        left -= yb.len();
+        if to_beat.is_some_and(|c| count as usize + left <= c as usize) {
+            return None;
+        }
+    }
+    Some(count)
 }
 
 /// Algorithm 2 on the ground candidates of `points`, then the inlier-run analysis; the
@@ -237,10 +269,15 @@ pub fn fit_ground(
         scratch.segments.clear();
         return None;
     }
-    let pt = |i: usize| {
-        let p = &points[cand[i] as usize];
-        (p.y_m, p.z_m)
-    };
+    scratch.y_m.clear();
+    scratch.z_m.clear();
+    for &k in cand {
+        let p = &points[k as usize];
+        scratch.y_m.push(p.y_m);
+        scratch.z_m.push(p.z_m);
+    }
+    let (ys, zs) = (&scratch.y_m[..n], &scratch.z_m[..n]);
+    let pt = |i: usize| (ys[i], zs[i]);
     // 1–3: sample two points, fit, count, keep the model with most inliers.
     let mut rng = SplitMix64::new(cfg.seed);
     let mut best: Option<(u32, Line2)> = None;
@@ -253,13 +290,10 @@ pub fn fit_ground(
         if line.nz < min_nz {
             continue;
         }
-        let count = (0..n)
-            .filter(|&i| {
-                let (y, z) = pt(i);
-                line.signed_distance(y, z).abs() < cfg.inlier_distance_m
-            })
-            .count() as u32;
-        if best.is_none_or(|(c, _)| count > c) {
+        // The most inliers wins (a later line only with strictly more).
+        if let Some(count) =
+            count_beating(ys, zs, &line, cfg.inlier_distance_m, best.map(|(c, _)| c))
+        {
             best = Some((count, line));
         }
     }
