@@ -4,6 +4,7 @@
 //! console live here; heavy office analyses live in the `roadscan-workbench` package.
 
 pub mod capture;
+pub mod civil_time;
 pub mod console;
 pub mod control;
 pub mod iri;

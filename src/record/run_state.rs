@@ -469,10 +469,9 @@ impl Shared {
         }
     }
 
-    pub fn with_nav(&self, f: impl FnOnce(&mut NavStatus)) {
-        if let Ok(mut st) = self.status.lock() {
-            f(&mut st.nav);
-        }
+    /// Runs `f` on the live navigation values; `None` when the status lock is poisoned.
+    pub fn with_nav<R>(&self, f: impl FnOnce(&mut NavStatus) -> R) -> Option<R> {
+        self.status.lock().ok().map(|mut st| f(&mut st.nav))
     }
 }
 

@@ -19,6 +19,8 @@ use crate::run::schema::{Event, EventKind, Protocol};
 use crate::run::stamp::{self, Stamp};
 use crate::sensors::gps::nmea::UtcDate;
 use crate::sensors::lms::client::LossCounter;
+use crate::sensors::odo::chainage::Step;
+use crate::sensors::odo::reading::{self as odo_reading, OdometerSource};
 use crate::survey::{FlowControl, Parity, PpsLine, SerialSensor};
 
 /// Read timeout: how often the thread looks at the stop flag.
@@ -263,16 +265,50 @@ impl StreamState {
         }
         let protocol = self.protocol;
         let tpm = self.ticks_per_m;
-        self.shared.with_nav(|n| match protocol {
-            Protocol::Nmea | Protocol::CounterLine if !ubx => n.nmea(frame, tpm),
-            Protocol::Mtdata2 => n.mtdata2(frame),
-            _ => {}
+        let at_ns = self.shared.clock.utc_ns(at);
+        let odometer_source = match protocol {
+            Protocol::Ubx => OdometerSource::UbxSingleTick,
+            _ => OdometerSource::CounterLine,
+        };
+        let step = self.shared.with_nav(|n| match protocol {
+            Protocol::Mtdata2 => {
+                n.mtdata2(frame);
+                None
+            }
+            _ => match odo_reading::decode(frame) {
+                // The configured protocol names the odometer's source (a u-blox receiver
+                // sends its ticks among other messages, the emulator both forms).
+                Some(r) if r.source == odometer_source => n
+                    .odometer
+                    .reading(at_ns, r, tpm)
+                    .map(|step| (step, r.source)),
+                Some(_) => None,
+                None if !ubx => {
+                    n.nmea(frame);
+                    None
+                }
+                None => None,
+            },
         });
+        if let Some((step, source)) = step.flatten() {
+            self.odometer_break(step, source);
+        }
         let lost = s.counter.map(|c| self.count(c)).unwrap_or(0);
         self.shared.with_sensor(self.index, |st| {
             st.message(at, frame.len());
             st.lost += lost;
         });
+    }
+
+    /// A counter reset or an impossible step of the odometer: an event at the chainage where
+    /// it happened (the distance carries on from there).
+    fn odometer_break(&self, step: Step, source: OdometerSource) {
+        let (Some(label), Some(text)) = (step.label(), step.describe(source)) else {
+            return;
+        };
+        warn!(sensor = %self.name, "{text}");
+        self.shared
+            .event(Event::new(EventKind::Gap, text).label(label).sensor(&self.name));
     }
 
     /// MTData2 PacketCounter: telegrams lost since the previous one.

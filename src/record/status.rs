@@ -9,9 +9,9 @@ use serde_json::Value;
 
 use crate::run::schema::SensorKind;
 use crate::sensors::gps::nmea::{self, SentenceData};
-use crate::sensors::imu::mtdata2::{self, Mtdata2Packet};
-use crate::sensors::imu::xbus::{XbusFramer, MID_MTDATA2};
-use crate::sensors::odo::counter_line;
+use crate::sensors::imu::sample as imu_sample;
+use crate::sensors::odo::chainage::{CounterChainage, Step};
+use crate::sensors::odo::reading::OdometerReading;
 use crate::timesync::ClockEstimate;
 
 /// Receive times kept per sensor for the rate (seconds of history).
@@ -151,13 +151,57 @@ pub struct GpsStatus {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct OdometerStatus {
     pub ticks: Option<u32>,
-    /// Travelled since the recorder started, from `calibration.odometer.ticks_per_m`.
+    /// Travelled since the recorder started, from `calibration.odometer.ticks_per_m`:
+    /// continuous across counter resets (`roadscan::sensors::odo::chainage`).
     pub distance_m: Option<f64>,
     pub speed_mps: Option<f64>,
     #[serde(skip)]
-    first: Option<(u64, u32)>,
-    #[serde(skip)]
-    previous: Option<(u64, u32)>,
+    counter: Option<LiveCounter>,
+}
+
+/// The live chainage of the odometer, and its reading before (for the speed).
+#[derive(Debug, Clone)]
+struct LiveCounter {
+    chainage: CounterChainage,
+    previous: Option<OdometerReading>,
+}
+
+impl OdometerStatus {
+    /// Takes one reading received at host time `at_ns`; readings of another source than
+    /// the first one taken (a u-blox receiver interleaves forms) are left out. Returns the
+    /// step, so that the caller records a reset or a gap.
+    pub fn reading(
+        &mut self,
+        at_ns: u64,
+        r: OdometerReading,
+        ticks_per_m: Option<f64>,
+    ) -> Option<Step> {
+        if self.counter.is_none() {
+            self.counter = Some(LiveCounter {
+                chainage: CounterChainage::new(r.source, ticks_per_m?)?,
+                previous: None,
+            });
+        }
+        let c = self.counter.as_mut()?;
+        if c.chainage.source() != r.source {
+            return None;
+        }
+        let step = c.chainage.push(at_ns, r.count);
+        let speed = match (step, c.previous) {
+            (Step::Moved { ticks, .. }, Some(p)) if r.sensor_time_ms > p.sensor_time_ms => {
+                let dt_s = (r.sensor_time_ms - p.sensor_time_ms) as f64 * 1e-3;
+                Some(ticks as f64 / ticks_per_m? / dt_s)
+            }
+            _ => None,
+        };
+        c.previous = Some(r);
+        self.ticks = Some(r.count);
+        self.distance_m = Some(c.chainage.distance_m());
+        if speed.is_some() || step.is_break() {
+            self.speed_mps = speed;
+        }
+        Some(step)
+    }
 }
 
 #[derive(Debug, Clone, Default, Serialize)]
@@ -179,22 +223,11 @@ pub struct NavStatus {
 }
 
 impl NavStatus {
-    /// One NMEA frame (a sentence or the odometer counter line).
-    pub fn nmea(&mut self, line: &[u8], ticks_per_m: Option<f64>) {
-        let end = line
-            .iter()
-            .rposition(|&b| b != b'\r' && b != b'\n')
-            .map_or(0, |i| i + 1);
-        let Ok(frame) = nmea::framing::check(line.get(..end).unwrap_or_default()) else {
+    /// One NMEA sentence (a counter line goes to [`OdometerStatus::reading`]).
+    pub fn nmea(&mut self, line: &[u8]) {
+        let Some(sentence) = nmea::parse_line(line) else {
             return;
         };
-        let Ok(sentence) = nmea::parse(&frame) else {
-            return;
-        };
-        if let Some(Ok(c)) = counter_line::from_sentence(&sentence) {
-            self.odometer_ticks(c.time_ms, c.ticks, ticks_per_m);
-            return;
-        }
         let g = &mut self.gps;
         match &sentence.data {
             SentenceData::Gga(gga) => {
@@ -211,42 +244,12 @@ impl NavStatus {
         }
     }
 
-    pub fn odometer_ticks(&mut self, time_ms: u64, ticks: u32, ticks_per_m: Option<f64>) {
-        let o = &mut self.odometer;
-        o.ticks = Some(ticks);
-        let first = *o.first.get_or_insert((time_ms, ticks));
-        if let Some(tpm) = ticks_per_m.filter(|t| *t > 0.0) {
-            o.distance_m = Some(f64::from(counter_line::ticks_between(first.1, ticks)) / tpm);
-            if let Some((t0, k0)) = o.previous {
-                if time_ms > t0 {
-                    let dt_s = (time_ms - t0) as f64 * 1e-3;
-                    o.speed_mps =
-                        Some(f64::from(counter_line::ticks_between(k0, ticks)) / tpm / dt_s);
-                }
-            }
-        }
-        o.previous = Some((time_ms, ticks));
-    }
-
     /// One Xbus frame: Euler angles when the IMU sends them.
     pub fn mtdata2(&mut self, frame: &[u8]) {
-        let mut f = XbusFramer::new();
-        f.push(frame);
-        let Some(Ok(x)) = f.try_read() else { return };
-        if x.mid != MID_MTDATA2 {
-            return;
-        }
-        let Ok(packets) = mtdata2::decode(&x.data) else {
-            return;
-        };
-        for p in packets {
-            if let Mtdata2Packet::Vector { id, values } = p {
-                if mtdata2::vector_quantity(id).map(|(n, _)| n) == Some("euler_deg") {
-                    self.imu.roll_deg = values.first().copied();
-                    self.imu.pitch_deg = values.get(1).copied();
-                    self.imu.yaw_deg = values.get(2).copied();
-                }
-            }
+        if let Some([roll, pitch, yaw]) = imu_sample::decode(frame).and_then(|s| s.euler_deg) {
+            self.imu.roll_deg = Some(roll);
+            self.imu.pitch_deg = Some(pitch);
+            self.imu.yaw_deg = Some(yaw);
         }
     }
 }
@@ -300,6 +303,7 @@ pub fn free_disk_bytes(path: &std::path::Path) -> Option<u64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sensors::odo::reading::OdometerSource;
 
     #[test]
     fn rate_follows_arrivals_and_silence_is_noticed() {
@@ -316,17 +320,42 @@ mod tests {
     }
 
     #[test]
-    fn gga_fills_the_fix_and_counter_lines_the_odometer() {
+    fn gga_fills_the_fix() {
         let mut n = NavStatus::default();
-        n.nmea(
-            b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n",
-            None,
-        );
+        n.nmea(b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n");
         assert_eq!(n.gps.satellites, Some(8));
         assert_eq!(n.gps.hdop, Some(0.9));
-        n.odometer_ticks(1000, 100, Some(1000.0));
-        n.odometer_ticks(1100, 1100, Some(1000.0));
-        assert_eq!(n.odometer.distance_m, Some(1.0));
-        assert!((n.odometer.speed_mps.unwrap() - 10.0).abs() < 1e-9);
+    }
+
+    fn line(time_ms: u64, count: u32) -> OdometerReading {
+        OdometerReading {
+            source: OdometerSource::CounterLine,
+            count,
+            sensor_time_ms: time_ms,
+            direction: None,
+        }
+    }
+
+    #[test]
+    fn the_odometer_distance_carries_on_across_a_counter_reset() {
+        let mut o = OdometerStatus::default();
+        let ms = 1_000_000;
+        assert_eq!(o.reading(0, line(1000, 100), Some(1000.0)), Some(Step::Start));
+        o.reading(100 * ms, line(1100, 1100), Some(1000.0));
+        assert_eq!(o.distance_m, Some(1.0));
+        assert!((o.speed_mps.unwrap() - 10.0).abs() < 1e-9);
+        // The emulator loops: count and clock start over. Not a 2^32 wrap.
+        let step = o.reading(200 * ms, line(5, 7), Some(1000.0));
+        assert!(matches!(step, Some(Step::Reset { from: 1100, to: 7 })), "{step:?}");
+        assert_eq!(o.distance_m, Some(1.0));
+        o.reading(300 * ms, line(105, 1007), Some(1000.0));
+        assert_eq!(o.distance_m, Some(2.0));
+        // UBX ticks on the same line are not added to the counter line's.
+        let ubx = OdometerReading {
+            source: OdometerSource::UbxSingleTick,
+            ..line(110, 500_000)
+        };
+        assert_eq!(o.reading(310 * ms, ubx, Some(1000.0)), None);
+        assert_eq!(o.distance_m, Some(2.0));
     }
 }

@@ -3,9 +3,10 @@
 //! Shared by the recorder (publish time, loss counting, time alignment) and by `info`
 //! (lost telegrams re-counted from the file), so both read the same bytes the same way.
 
+use crate::civil_time::{self, CivilTime};
 use crate::sensors::gps::nmea::{self, SentenceData, UtcDate, UtcTimeOfDay};
-use crate::sensors::imu::mtdata2::{self, Mtdata2Packet, SAMPLE_TIME_FINE_HZ};
-use crate::sensors::imu::xbus::{XbusFramer, MID_MTDATA2};
+use crate::sensors::imu::mtdata2::SAMPLE_TIME_FINE_HZ;
+use crate::sensors::imu::sample as imu_sample;
 use crate::sensors::lms::framing::FrameDecoder;
 use crate::sensors::lms::lms400::Lms400Scan;
 use crate::sensors::lms::scandata::ScanData;
@@ -57,29 +58,16 @@ const NS_PER_S: u64 = 1_000_000_000;
 
 /// Xbus frame carrying MTData2.
 pub fn mtdata2(wire: &[u8]) -> Stamp {
-    let mut framer = XbusFramer::new();
-    framer.push(wire);
-    let Some(Ok(frame)) = framer.try_read() else {
+    let Some(s) = imu_sample::decode(wire) else {
         return Stamp::default();
     };
-    if frame.mid != MID_MTDATA2 {
-        return Stamp::default();
+    Stamp {
+        counter: s.counter,
+        sensor_clock_ns: s
+            .sample_time_fine
+            .map(|t| u64::from(t) * NS_PER_S / u64::from(SAMPLE_TIME_FINE_HZ)),
+        utc_ns: None,
     }
-    let Ok(packets) = mtdata2::decode(&frame.data) else {
-        return Stamp::default();
-    };
-    let mut stamp = Stamp::default();
-    for p in packets {
-        match p {
-            Mtdata2Packet::PacketCounter(c) => stamp.counter = Some(c),
-            Mtdata2Packet::SampleTimeFine(t) => {
-                stamp.sensor_clock_ns =
-                    Some(u64::from(t) * NS_PER_S / u64::from(SAMPLE_TIME_FINE_HZ));
-            }
-            _ => {}
-        }
-    }
-    stamp
 }
 
 /// UBX frame: ESF-MEAS carries the sensor time tag (ms).
@@ -101,11 +89,7 @@ pub fn ubx(wire: &[u8]) -> Stamp {
 /// One NMEA line (counter line included). `date` is the last date seen on the line, kept
 /// by the caller, so GGA (time of day only) can be placed; RMC and ZDA update it.
 pub fn nmea_line(line: &[u8], date: &mut Option<UtcDate>) -> Stamp {
-    let trimmed = trim_line_end(line);
-    let Ok(frame) = nmea::framing::check(trimmed) else {
-        return Stamp::default();
-    };
-    let Ok(sentence) = nmea::parse(&frame) else {
+    let Some(sentence) = nmea::parse_line(line) else {
         return Stamp::default();
     };
     if let Some(Ok(c)) = counter_line::from_sentence(&sentence) {
@@ -129,67 +113,27 @@ pub fn nmea_line(line: &[u8], date: &mut Option<UtcDate>) -> Stamp {
     }
 }
 
-fn trim_line_end(line: &[u8]) -> &[u8] {
-    let mut end = line.len();
-    while end > 0 && matches!(line.get(end - 1), Some(b'\r' | b'\n')) {
-        end -= 1;
-    }
-    line.get(..end).unwrap_or_default()
-}
-
 /// UTC date and time to ns since 1970-01-01 (proleptic Gregorian, no leap seconds: the
-/// POSIX time scale the host clock uses). `None` before 1970.
+/// POSIX time scale the host clock uses). `None` before 1970 or with a field out of range.
 pub fn utc_ns(date: UtcDate, time: UtcTimeOfDay) -> Option<u64> {
-    let days = days_from_civil(
-        i64::from(date.year),
-        i64::from(date.month),
-        i64::from(date.day),
-    );
-    let secs = days * 86_400
-        + i64::from(time.hour) * 3600
-        + i64::from(time.minute) * 60
-        + i64::from(time.second);
+    let secs = civil_time::unix_seconds(CivilTime {
+        year: i64::from(date.year),
+        month: date.month,
+        day: date.day,
+        hour: time.hour,
+        minute: time.minute,
+        second: time.second,
+    })?;
     let secs = u64::try_from(secs).ok()?;
     Some(secs * NS_PER_S + u64::from(time.nanosecond))
 }
 
-/// Days from 1970-01-01 to y-m-d (H. Hinnant, "chrono-Compatible Low-Level Date
-/// Algorithms", `days_from_civil`).
-fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
-    let y = if m <= 2 { y - 1 } else { y };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let mp = (m + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    era * 146_097 + doe - 719_468
-}
-
-/// Year, month (1–12) and day (1–31) of the date `days` after 1970-01-01, proleptic
-/// Gregorian (H. Hinnant, "chrono-Compatible Low-Level Date Algorithms", `civil_from_days`).
-pub fn civil_from_days(days: i64) -> (i64, i64, i64) {
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    (yoe + era * 400 + i64::from(m <= 2), m, d)
-}
+/// The calendar conversion lives in [`crate::civil_time`]; re-exported for its callers here.
+pub use crate::civil_time::civil_from_days;
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn civil_days_match_known_dates() {
-        // 2000-03-01 is day 11017; 2026-12-12 is day 20799 (both from `date -d … +%s` / 86400).
-        assert_eq!(days_from_civil(1970, 1, 1), 0);
-        assert_eq!(days_from_civil(2000, 3, 1), 11_017);
-        assert_eq!(days_from_civil(2026, 12, 12), 20_799);
-    }
 
     #[test]
     fn rmc_names_utc_and_gga_reuses_its_date() {

@@ -119,21 +119,19 @@ pub fn lms400_scan(
     }
 }
 
-/// Civil UTC date and time of `t` (days-from-epoch conversion after H. Hinnant's
-/// `civil_from_days`, proleptic Gregorian calendar).
+/// Civil UTC date and time of `t`.
 pub fn utc_timestamp(t: SystemTime) -> Timestamp {
     let since = t.duration_since(SystemTime::UNIX_EPOCH).unwrap_or_default();
-    let secs = since.as_secs();
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    let (year, month, day) = crate::run::stamp::civil_from_days(days);
+    let c = crate::civil_time::civil_from_unix_seconds(
+        i64::try_from(since.as_secs()).unwrap_or(i64::MAX),
+    );
     Timestamp {
-        year: year.clamp(0, i64::from(u16::MAX)) as u16,
-        month: month as u8,
-        day: day as u8,
-        hour: (rem / 3600) as u8,
-        minute: (rem % 3600 / 60) as u8,
-        second: (rem % 60) as u8,
+        year: c.year.clamp(0, i64::from(u16::MAX)) as u16,
+        month: c.month,
+        day: c.day,
+        hour: c.hour,
+        minute: c.minute,
+        second: c.second,
         microsecond: since.subsec_micros(),
     }
 }

@@ -89,17 +89,28 @@ pub fn fit_lower_envelope(samples: &[(i128, i128)]) -> Option<EnvelopeFit> {
 }
 
 /// Extends a wrapping counter (LMS µs in u32, wraps every 71.6 min) to a monotonic value.
+///
+/// A step back is a wrap only when the count was in the top [`WRAP_ZONE`] of its range and
+/// lands in the bottom one (a clock read every few ms crosses its wrap that way); any other
+/// step back is a restart of the sensor (power cycle) and is passed on as one, so the clock
+/// trackers start over instead of placing the sensor days ahead.
 #[derive(Debug, Clone, Default)]
 pub struct Unwrapper {
     last: Option<u64>,
     epoch: u64,
 }
 
+/// Fraction of a counter's range next to its wrap, on either side: 1/8 (9 min of the LMS's
+/// 71.6 min µs counter, 15 h of the IMU's 5-day SampleTimeFine), far more than any gap
+/// between two readings of a live clock.
+pub const WRAP_ZONE: u64 = 8;
+
 impl Unwrapper {
     /// `value` of a counter with `modulus` states (2^32 for a u32).
     pub fn unwrap(&mut self, value: u64, modulus: u64) -> u64 {
         if let Some(last) = self.last {
-            if value + modulus / 2 < last {
+            let zone = modulus / WRAP_ZONE;
+            if value < last && last >= modulus - zone && value < zone {
                 self.epoch += modulus;
             }
         }
@@ -256,6 +267,9 @@ mod tests {
         assert_eq!(u.unwrap(m - 10, m), m - 10);
         assert_eq!(u.unwrap(5, m), m + 5);
         assert_eq!(u.unwrap(100, m), m + 100);
+        // A restart mid-range is no wrap: the value steps back.
+        assert_eq!(u.unwrap(2_000_000_000, m), m + 2_000_000_000);
+        assert_eq!(u.unwrap(1_000, m), m + 1_000);
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! Per-scan reduction of a run, batch by batch: every LMS111 scan through the road monitor,
-//! every LMS400 scan to overhead echoes in the vehicle frame, odometer lines to ticks and
+//! every LMS400 scan to overhead echoes in the vehicle frame, odometer frames to readings and
 //! `/events` records parsed. Batches are independent, so they reduce on all cores; the
 //! caller joins them in file order.
 //!
@@ -13,6 +13,7 @@ use roadscan::monitor::cartesian::{vehicle_from_scanner, Transform2};
 use roadscan::monitor::{Monitor, MonitorConfig};
 use roadscan::sensors::lms::lms400::LMS400_DISTANCE_SCALING_PER_M;
 use roadscan::sensors::lms::{Lms400Scan, ScanData};
+use roadscan::sensors::odo::reading::{self as odometer_reading, OdometerReading};
 
 use crate::run_input::{self, InputSummary, Source};
 use crate::survey::{
@@ -122,8 +123,8 @@ impl Default for Needs {
 pub struct Reduced {
     pub sections: Vec<Section>,
     pub lms400: Vec<Section400>,
-    /// `(t_ns, counter ticks)` of each odometer line.
-    pub odometer: Vec<(u64, u32)>,
+    /// `(t_ns, reading)` of each odometer frame (counter line or UBX ticks).
+    pub odometer: Vec<(u64, OdometerReading)>,
     /// `(t_ns, yaw °)` of each IMU orientation.
     pub yaw: Vec<(u64, f64)>,
     pub events: Vec<SurveyEvent>,
@@ -281,10 +282,10 @@ pub fn reduce(batch: &Batch, cal: &Calibration, needs: Needs) -> Reduced {
             },
             // Not needed: its time still bounds the run.
             Source::Lms400 => true,
-            Source::Odometer => match run_input::decode_counter_line(bytes) {
-                Some(ticks) => {
+            Source::Odometer => match odometer_reading::decode(bytes) {
+                Some(reading) => {
                     r.counts.odometer_lines += 1;
-                    r.odometer.push((f.t_ns, ticks));
+                    r.odometer.push((f.t_ns, reading));
                     true
                 }
                 None => false,

@@ -1,6 +1,6 @@
 //! Opens a run through the recorder's reader and decodes the channels the road analyses use:
 //! LMS111 (`LMDscandata` in CoLa-B/CoLa-A frames), LMS400 (legacy measurement frames),
-//! odometer (`$PRSODO` counter lines), IMU (Xsens MTData2 orientation) and operator events.
+//! odometer (`$PRSODO` counter lines and UBX wheel ticks, `roadscan::sensors::odo::reading`), IMU (Xsens MTData2 orientation) and operator events.
 //!
 //! Everything streams through a visitor: a 10-minute run holds hundreds of thousands of
 //! LMS400 scans, which are reduced as they are read instead of being kept.
@@ -10,16 +10,11 @@ use std::path::{Path, PathBuf};
 
 use roadscan::run::schema::SensorKind;
 use roadscan::run::{read_run, ChannelInfo, RunItem};
-use roadscan::sensors::gps::nmea::{self, framing as nmea_framing};
-use roadscan::sensors::imu::{mtdata2, xbus};
+use roadscan::sensors::imu::sample as imu_sample;
 use roadscan::sensors::lms::{split_frame, Lms400Scan, Reply, ScanData};
-use roadscan::sensors::odo::counter_line;
+use roadscan::sensors::odo::reading::{self as odometer_reading, OdometerReading};
 use thiserror::Error;
 
-/// MTData2 `EulerAngles` identifier without its precision/frame nibble [Xsens MT Low-Level
-/// Communication Protocol, XDI_EulerAngles 0x203y].
-const EULER_ID_MASK: u16 = 0xFFF0;
-const EULER_ID: u16 = 0x2030;
 /// Largest CoLa payload accepted (an LMS111 scan at 0.25° with RSSI is ≈ 5 kB).
 const MAX_FRAME_PAYLOAD: usize = 1 << 20;
 
@@ -52,7 +47,7 @@ pub enum Input<'a> {
     },
     Odometer {
         t_ns: u64,
-        ticks: u32,
+        reading: OdometerReading,
     },
     Imu {
         t_ns: u64,
@@ -292,9 +287,9 @@ pub fn read(path: &Path, mut visit: impl FnMut(Input<'_>)) -> Result<InputSummar
                 Err(e) => counts.fail(|| format!("{topic} message {sequence}: {e}")),
             },
             Source::Odometer => {
-                if let Some(ticks) = decode_counter_line(data) {
+                if let Some(reading) = odometer_reading::decode(data) {
                     counts.odometer_lines += 1;
-                    visit(Input::Odometer { t_ns, ticks });
+                    visit(Input::Odometer { t_ns, reading });
                 }
             }
             Source::Imu => {
@@ -357,34 +352,7 @@ pub fn decode_lms400(frame: &[u8]) -> Result<Lms400Scan, String> {
     }
 }
 
-/// Ticks of a `$PRSODO` line; `None` for anything else.
-pub fn decode_counter_line(bytes: &[u8]) -> Option<u32> {
-    let end = bytes
-        .iter()
-        .rposition(|&b| b != b'\r' && b != b'\n')
-        .map_or(0, |e| e + 1);
-    let frame = nmea_framing::check(bytes.get(..end)?).ok()?;
-    let sentence = nmea::parse(&frame).ok()?;
-    counter_line::from_sentence(&sentence)?
-        .ok()
-        .map(|c| c.ticks)
-}
-
 /// Roll, pitch, yaw (degrees) of an Xbus MTData2 frame; `None` without orientation.
 pub fn decode_euler(bytes: &[u8]) -> Option<[f64; 3]> {
-    let mut framer = xbus::XbusFramer::new();
-    framer.push(bytes);
-    let frame = framer.try_read()?.ok()?;
-    if frame.mid != xbus::MID_MTDATA2 {
-        return None;
-    }
-    let packets = mtdata2::decode(&frame.data).ok()?;
-    packets.into_iter().find_map(|p| match p {
-        mtdata2::Mtdata2Packet::Vector { id, values }
-            if id & EULER_ID_MASK == EULER_ID && values.len() == 3 =>
-        {
-            Some([values[0], values[1], values[2]])
-        }
-        _ => None,
-    })
+    imu_sample::decode(bytes)?.euler_deg
 }

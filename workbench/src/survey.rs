@@ -15,7 +15,8 @@ use roadscan::monitor::curbs::Boundary;
 use roadscan::monitor::ground::Ground;
 use roadscan::monitor::ScoredStripe;
 use roadscan::run::schema::{Event, EventKind};
-use roadscan::sensors::odo::counter_line::ticks_between;
+use roadscan::sensors::odo::chainage::{self, ChainageBreak, MAX_SPEED_MPS, TIMING_SLACK_S};
+use roadscan::sensors::odo::reading::OdometerReading;
 use serde::Serialize;
 
 use crate::calibration::CalibrationChoice;
@@ -73,6 +74,10 @@ pub struct Survey {
     pub lms400: Vec<Section400>,
     /// `(t_ns, cumulative distance m)` from the odometer.
     pub odometer: Vec<(u64, f64)>,
+    /// Where the odometer's count reset or jumped impossibly: the chainage carries on
+    /// across, but what lies on either side is not one stretch of road (structures and
+    /// inventory stretches split there).
+    pub odometer_breaks: Vec<ChainageBreak>,
     /// `(t_ns, yaw °)` from the IMU (ENU, counter-clockwise from east).
     pub yaw: Vec<(u64, f64)>,
     /// The run's `/events` records in file order, chainage filled in.
@@ -96,6 +101,16 @@ pub struct SurveyEvent {
     pub text: String,
     /// The chainage the recorder stamped (its odometer distance since it started), m.
     pub recorded_chainage_m: Option<f64>,
+}
+
+impl Survey {
+    /// Whether an odometer break lies in `(t_a_ns, t_b_ns]`: sections on either side are
+    /// not one stretch of road.
+    pub fn break_between(&self, t_a_ns: u64, t_b_ns: u64) -> bool {
+        let (lo, hi) = (t_a_ns.min(t_b_ns), t_a_ns.max(t_b_ns));
+        let k = self.odometer_breaks.partition_point(|b| b.t_ns <= lo);
+        self.odometer_breaks.get(k).is_some_and(|b| b.t_ns <= hi)
+    }
 }
 
 impl SurveyEvent {
@@ -144,12 +159,10 @@ impl Default for CollectOptions<'_> {
 struct Join {
     sections: Vec<Section>,
     lms400: Vec<Section400>,
-    odometer: Vec<(u64, f64)>,
+    odometer: Vec<(u64, OdometerReading)>,
     yaw: Vec<(u64, f64)>,
     events: Vec<SurveyEvent>,
     counts: InputSummary,
-    last_ticks: Option<u32>,
-    distance_ticks: u64,
     first_t_ns: Option<u64>,
     last_t_ns: Option<u64>,
 }
@@ -163,27 +176,18 @@ impl Join {
             yaw: Vec::new(),
             events: Vec::new(),
             counts: InputSummary::default(),
-            last_ticks: None,
-            distance_ticks: 0,
             first_t_ns: None,
             last_t_ns: None,
         }
     }
 
-    fn add(&mut self, r: Reduced, ticks_per_m: f64) {
+    fn add(&mut self, r: Reduced) {
         self.sections.extend(r.sections);
         self.lms400.extend(r.lms400);
         self.yaw.extend(r.yaw);
         self.events.extend(r.events);
         self.counts.absorb(&r.counts);
-        for (t_ns, ticks) in r.odometer {
-            if let Some(prev) = self.last_ticks {
-                self.distance_ticks += u64::from(ticks_between(prev, ticks));
-            }
-            self.last_ticks = Some(ticks);
-            self.odometer
-                .push((t_ns, self.distance_ticks as f64 / ticks_per_m));
-        }
+        self.odometer.extend(r.odometer);
         if self.first_t_ns.is_none() {
             self.first_t_ns = r.first_t_ns;
         }
@@ -191,25 +195,33 @@ impl Join {
     }
 
     fn finish(mut self, cal: Calibration, mut input: InputSummary) -> Survey {
+        let track = chainage::track(&self.odometer, cal.ticks_per_m, 0.0).unwrap_or_default();
         for s in &mut self.sections {
-            s.chainage_m = chainage_at(&self.odometer, s.t_ns);
+            s.chainage_m = chainage_at(&track.points, s.t_ns);
         }
         for s in &mut self.lms400 {
-            s.chainage_m = chainage_at(&self.odometer, s.t_ns);
-        }
-        for e in &mut self.events {
-            e.chainage_m = chainage_at(&self.odometer, e.t_ns).or(e.recorded_chainage_m);
+            s.chainage_m = chainage_at(&track.points, s.t_ns);
         }
         input.absorb(&self.counts);
         let duration_s = match (self.first_t_ns, self.last_t_ns) {
             (Some(a), Some(b)) => b.saturating_sub(a) as f64 * 1e-9,
             _ => 0.0,
         };
+        // The recorder's own stamp where the odometer does not reach, if a vehicle could
+        // have travelled that far in the run (an old recorder read counter resets as wraps).
+        let possible_m = MAX_SPEED_MPS * (duration_s + TIMING_SLACK_S);
+        for e in &mut self.events {
+            let recorded = e
+                .recorded_chainage_m
+                .filter(|c| (0.0..=possible_m).contains(c));
+            e.chainage_m = chainage_at(&track.points, e.t_ns).or(recorded);
+        }
         Survey {
             calibration: cal,
             sections: self.sections,
             lms400: self.lms400,
-            odometer: self.odometer,
+            odometer: track.points,
+            odometer_breaks: track.breaks,
             yaw: self.yaw,
             events: self.events,
             duration_s,
@@ -389,8 +401,8 @@ fn collect_inner(
                     .map(|b| reduce::reduce(b, &b.calibration, needs))
                     .collect();
                 let done = pending.last().map_or(0, |b| b.messages_read);
-                for (r, b) in reduced.into_iter().zip(&pending) {
-                    join.add(r, b.calibration.ticks_per_m);
+                for r in reduced {
+                    join.add(r);
                 }
                 pending.clear();
                 if let Some(p) = progress {

@@ -294,7 +294,7 @@ impl Scene {
     }
 }
 
-/// Seconds since the Unix epoch of `YYYY-MM-DDThh:mm:ssZ` (days from civil after H. Hinnant).
+/// Seconds since the Unix epoch of `YYYY-MM-DDThh:mm:ssZ`.
 pub fn parse_utc(text: &str) -> Option<i64> {
     let b = text.as_bytes();
     if b.len() != 20
@@ -313,14 +313,14 @@ pub fn parse_utc(text: &str) -> Option<i64> {
     if !(1..=12).contains(&m) || !(1..=31).contains(&d) || hh > 23 || mm > 59 || ss > 60 {
         return None;
     }
-    let y2 = if m <= 2 { y - 1 } else { y };
-    let era = y2.div_euclid(400);
-    let yoe = y2 - era * 400;
-    let mp = (m + 9) % 12;
-    let doy = (153 * mp + 2) / 5 + d - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    let days = era * 146_097 + doe - 719_468;
-    Some(days * 86_400 + hh * 3600 + mm * 60 + ss)
+    crate::civil_time::unix_seconds(crate::civil_time::CivilTime {
+        year: y,
+        month: m as u8,
+        day: d as u8,
+        hour: hh as u8,
+        minute: mm as u8,
+        second: ss as u8,
+    })
 }
 
 #[cfg(test)]

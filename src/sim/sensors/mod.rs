@@ -9,23 +9,20 @@ pub mod odo;
 
 use crate::sensors::gps::nmea::{UtcDate, UtcTimeOfDay};
 
-/// Civil UTC date and time of `t_ns` since the Unix epoch (H. Hinnant's `civil_from_days`).
+/// Civil UTC date and time of `t_ns` since the Unix epoch.
 pub fn utc_parts(t_ns: u64) -> (UtcDate, UtcTimeOfDay) {
-    let secs = t_ns / 1_000_000_000;
     let nanosecond = (t_ns % 1_000_000_000) as u32;
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    let (year, month, day) = crate::run::stamp::civil_from_days(days);
+    let c = crate::civil_time::civil_from_unix_seconds((t_ns / 1_000_000_000) as i64);
     (
         UtcDate {
-            year: year.clamp(0, i64::from(u16::MAX)) as u16,
-            month: month as u8,
-            day: day as u8,
+            year: c.year.clamp(0, i64::from(u16::MAX)) as u16,
+            month: c.month,
+            day: c.day,
         },
         UtcTimeOfDay {
-            hour: (rem / 3600) as u8,
-            minute: (rem % 3600 / 60) as u8,
-            second: (rem % 60) as u8,
+            hour: c.hour,
+            minute: c.minute,
+            second: c.second,
             nanosecond,
         },
     )

@@ -10,7 +10,8 @@ use std::path::Path;
 use roadscan::monitor::cartesian::{to_vehicle, vehicle_from_scanner, PolarScan, ScanPoint};
 use roadscan::run::schema::META_CALIBRATION;
 use roadscan::sensors::lms::lms400::LMS400_DISTANCE_SCALING_PER_M;
-use roadscan::sensors::odo::counter_line::ticks_between;
+use roadscan::sensors::odo::chainage;
+use roadscan::sensors::odo::reading::OdometerReading;
 
 use super::range_bias::{Beam, RefPoint};
 use super::{Calibration, CalibrationChoice};
@@ -37,9 +38,7 @@ struct Pending {
     recent400: VecDeque<(u64, Vec<RefPoint>)>,
     last111_ns: Option<u64>,
     first111_ns: Option<u64>,
-    odometer: Vec<(u64, f64)>,
-    last_ticks: Option<u32>,
-    ticks: u64,
+    odometer: Vec<(u64, OdometerReading)>,
     points: Vec<ScanPoint>,
     ranges: Vec<f32>,
 }
@@ -76,7 +75,8 @@ pub fn collect_echoes(path: &Path, choice: &CalibrationChoice) -> Result<Echoes,
     if let Some(e) = failed {
         return Err(e);
     }
-    Ok(finish(p))
+    let ticks_per_m = cal.map_or(f64::NAN, |c| c.ticks_per_m);
+    Ok(finish(p, ticks_per_m))
 }
 
 fn push(p: &mut Pending, cal: &Calibration, input: Input<'_>) {
@@ -163,19 +163,15 @@ fn push(p: &mut Pending, cal: &Calibration, input: Input<'_>) {
                 p.recent400.push_back((t_ns, pts));
             }
         }
-        Input::Odometer { t_ns, ticks } => {
-            if let Some(prev) = p.last_ticks {
-                p.ticks += u64::from(ticks_between(prev, ticks));
-            }
-            p.last_ticks = Some(ticks);
-            p.odometer.push((t_ns, p.ticks as f64 / cal.ticks_per_m));
-        }
+        Input::Odometer { t_ns, reading } => p.odometer.push((t_ns, reading)),
         Input::Imu { .. } | Input::Event { .. } | Input::Metadata { .. } => {}
     }
 }
 
-fn finish(p: Pending) -> Echoes {
-    let odo = p.odometer;
+fn finish(p: Pending, ticks_per_m: f64) -> Echoes {
+    let odo = chainage::track(&p.odometer, ticks_per_m, 0.0)
+        .unwrap_or_default()
+        .points;
     let beams = p
         .beams
         .into_iter()

@@ -386,7 +386,8 @@ pub fn clearance(survey: &Survey, required_m: Option<f64>) -> Vec<StructureClear
         road.lanes.first().map_or(0.0, |l| l.0) + DETECT_MARGIN_M,
         road.lanes.last().map_or(0.0, |l| l.1) - DETECT_MARGIN_M,
     );
-    let found = structures::detect(&survey.sections, right_y, left_y);
+    let split = |a: u64, b: u64| survey.break_between(a, b);
+    let found = structures::detect(&survey.sections, split, right_y, left_y);
     let marked = marks::structure_marks(&survey.events);
     let found = structures::reconcile(&survey.sections, found, &marked, right_y, left_y);
     let mut counts = std::collections::BTreeMap::new();

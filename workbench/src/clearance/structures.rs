@@ -97,8 +97,15 @@ pub fn covered(s: &Section, right_y: f64, left_y: f64) -> bool {
         >= MIN_POINTS
 }
 
-/// Structures over the lateral span `[right_y, left_y]`.
-pub fn detect(sections: &[Section], right_y: f64, left_y: f64) -> Vec<Structure> {
+/// Structures over the lateral span `[right_y, left_y]`. `split(t_a, t_b)` says whether the
+/// road between two sections' times is broken (an odometer reset): a structure never spans
+/// one.
+pub fn detect(
+    sections: &[Section],
+    split: impl Fn(u64, u64) -> bool,
+    right_y: f64,
+    left_y: f64,
+) -> Vec<Structure> {
     let mut out: Vec<Structure> = Vec::new();
     let mut cur: Option<(usize, usize)> = None;
     let at = |i: usize| sections.get(i).and_then(|s| s.chainage_m);
@@ -110,7 +117,10 @@ pub fn detect(sections: &[Section], right_y: f64, left_y: f64) -> Vec<Structure>
             Some((a, b))
                 if at(i)
                     .zip(at(b))
-                    .is_some_and(|(ci, cb)| ci - cb <= MAX_GAP_M) =>
+                    .is_some_and(|(ci, cb)| ci - cb <= MAX_GAP_M)
+                    && sections
+                        .get(b)
+                        .is_some_and(|sb| !split(sb.t_ns, s.t_ns)) =>
             {
                 Some((a, i))
             }

@@ -126,6 +126,56 @@ impl Default for InventoryConfig {
     }
 }
 
+/// Border chainages where the odometer broke (reset or impossible step), increasing: the
+/// chainage of the first section at or after each break.
+fn breaks_m(survey: &Survey, chain: &[Option<f64>]) -> Vec<f64> {
+    let mut out: Vec<f64> = survey
+        .odometer_breaks
+        .iter()
+        .filter_map(|b| {
+            let k = survey.sections.partition_point(|s| s.t_ns < b.t_ns);
+            chain.get(k..)?.iter().flatten().next().copied()
+        })
+        .collect();
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+/// The stretches `[from, to)` the inventory summarises, on a [`STRETCH_M`] grid from the
+/// first chainage that starts again at every odometer break, ending at `end`. Only stretches
+/// holding a section are made: road not seen is skipped, never filled, so there is at most
+/// one stretch per section however far apart the chainages lie.
+fn stretches(chain: &[Option<f64>], breaks: &[f64], end: f64) -> Vec<(f64, f64)> {
+    let mut at: Vec<f64> = chain.iter().flatten().copied().filter(|c| c.is_finite()).collect();
+    at.sort_by(f64::total_cmp);
+    let Some(&first) = at.first() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut k = 0;
+    while let Some(&c) = at.get(k) {
+        if c >= end {
+            break;
+        }
+        // The grid's origin: the last break at or before `c`, else the first chainage.
+        let origin = breaks
+            .iter()
+            .copied()
+            .filter(|&b| b <= c && b > first)
+            .fold(first, f64::max);
+        let from = origin + ((c - origin) / STRETCH_M).floor() * STRETCH_M;
+        let cut = breaks.iter().copied().find(|&b| b > from).unwrap_or(f64::MAX);
+        let to = (from + STRETCH_M).min(end).min(cut);
+        out.push((from, to));
+        k += at
+            .get(k..)
+            .map_or(0, |rest| rest.partition_point(|&x| x < to))
+            .max(1);
+    }
+    out
+}
+
 /// The inventory of `survey` with the default settings but `fade`.
 pub fn inventory(survey: &Survey, fade: &FadeConfig) -> Inventory {
     inventory_with(
@@ -152,13 +202,12 @@ pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
     let (lines, markings) = tracks::track(survey, &chain, &whole, &cfg.fade, &cover);
     let mut sections = Vec::new();
     let mut unobserved = Vec::new();
-    let mut from = chain.iter().flatten().fold(f64::MAX, |a: f64, &b| a.min(b));
-    if !from.is_finite() || from == f64::MAX {
-        from = end;
-    }
-    let first = from;
-    while from < end {
-        let to = (from + STRETCH_M).min(end);
+    let first = chain
+        .iter()
+        .flatten()
+        .fold(f64::MAX, |a: f64, &b| a.min(b))
+        .min(end);
+    for (from, to) in stretches(&chain, &breaks_m(survey, &chain), end) {
         let near: Vec<_> = survey
             .sections
             .iter()
@@ -270,12 +319,34 @@ pub fn inventory_with(survey: &Survey, cfg: &InventoryConfig) -> Inventory {
                 lay.lanes.len()
             ));
         }
-        from = to;
     }
     Inventory {
         sections,
         lines,
         markings,
         unobserved,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stretches_skip_unseen_road_and_split_at_breaks() {
+        // Road seen 0–120 m, then (a bad value) 1e8 m: three stretches and one, not 2 million.
+        let mut chain: Vec<Option<f64>> = (0..=300).map(|i| Some(f64::from(i) * 0.4)).collect();
+        chain.push(None);
+        chain.push(Some(1e8));
+        chain.push(Some(1e8 + 10.0));
+        let got = stretches(&chain, &[], 1e8 + 10.0);
+        assert_eq!(
+            got,
+            vec![(0.0, 50.0), (50.0, 100.0), (100.0, 150.0), (1e8, 1e8 + 10.0)]
+        );
+        // A break at 70 m: the grid starts again there.
+        let chain: Vec<Option<f64>> = (0..=300).map(|i| Some(f64::from(i) * 0.4)).collect();
+        let got = stretches(&chain, &[70.0], 120.0);
+        assert_eq!(got, vec![(0.0, 50.0), (50.0, 70.0), (70.0, 120.0)]);
     }
 }

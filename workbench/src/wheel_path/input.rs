@@ -9,22 +9,13 @@ use std::path::{Path, PathBuf};
 
 use roadscan::run::schema::SensorKind;
 use roadscan::run::{read_run, ChannelInfo, RunItem};
-use roadscan::sensors::gps::nmea::{self, framing as nmea_framing};
-use roadscan::sensors::imu::{mtdata2, xbus};
-use roadscan::sensors::lms::{split_frame, Reply};
-use roadscan::sensors::odo::counter_line;
+use roadscan::sensors::imu::sample as imu_sample;
+use roadscan::sensors::lms::lms400::LMS400_DISTANCE_SCALING_PER_M;
+use roadscan::sensors::odo::reading::{self as odometer_reading, OdometerReading};
 use thiserror::Error;
 
 /// LMS400 angles are sent in 1/10 000 degree [LMS400 telegram listing, "Start angle"].
 const LMS400_ANGLE_UNITS_PER_DEG: f64 = 10_000.0;
-/// Largest CoLa payload accepted (an LMS400 scan at 0.1° is < 2 kB).
-const MAX_FRAME_PAYLOAD: usize = 1 << 20;
-/// MTData2 identifiers without their precision/frame nibble [Xsens MT Low-Level Communication
-/// Protocol: XDI_EulerAngles 0x203y, XDI_Acceleration 0x402y, XDI_RateOfTurn 0x802y].
-const ID_TYPE_MASK: u16 = 0xFFF0;
-const ID_EULER: u16 = 0x2030;
-const ID_ACCELERATION: u16 = 0x4020;
-const ID_RATE_OF_TURN: u16 = 0x8020;
 
 #[derive(Debug, Error)]
 pub enum InputError {
@@ -60,19 +51,13 @@ pub struct ImuSample {
     pub rate_rad_s: [f64; 3],
 }
 
-/// Odometer counter at a receive time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Ticks {
-    pub t_ns: u64,
-    pub ticks: u32,
-}
-
 /// What a roughness analysis reads from a run.
 #[derive(Debug, Clone, Default)]
 pub struct RoughnessInput {
     pub scans: Vec<Scan>,
     pub imu: Vec<ImuSample>,
-    pub odometer: Vec<Ticks>,
+    /// `(receive time ns, reading)` of each odometer frame (counter line or UBX ticks).
+    pub odometer: Vec<(u64, OdometerReading)>,
     /// Messages that did not decode (kept out, counted).
     pub decode_failures: u64,
     /// The run ended with its footer.
@@ -113,10 +98,10 @@ pub fn read(path: &Path) -> Result<RoughnessInput, InputError> {
         let ok = match sensor_of(channel) {
             Some(SensorKind::Lms400) => decode_lms400(t_ns, data).map(|s| input.scans.push(s)),
             Some(SensorKind::Imu) => decode_imu(t_ns, data).map(|s| input.imu.push(s)),
-            // The odometer channel may also carry UBX ESF-MEAS frames: not counted as failures.
+            // Other UBX messages on the odometer channel are not failures.
             Some(SensorKind::Odometer) => {
-                if let Some(ticks) = decode_ticks(data) {
-                    input.odometer.push(Ticks { t_ns, ticks });
+                if let Some(reading) = odometer_reading::decode(data) {
+                    input.odometer.push((t_ns, reading));
                 }
                 Some(())
             }
@@ -154,11 +139,8 @@ pub fn read(path: &Path) -> Result<RoughnessInput, InputError> {
 
 /// One CoLa frame holding an LMS400 measurement; `None` if it is anything else or corrupt.
 pub fn decode_lms400(t_ns: u64, frame: &[u8]) -> Option<Scan> {
-    let (dialect, payload, _) = split_frame(frame, MAX_FRAME_PAYLOAD).ok()?;
-    let Reply::Lms400Scan(scan) = Reply::decode(payload, dialect).ok()? else {
-        return None;
-    };
-    let scale_m = f64::from(scan.distance_scaling) / 1000.0;
+    let scan = crate::run_input::decode_lms400(frame).ok()?;
+    let scale_m = f64::from(scan.distance_scaling) / LMS400_DISTANCE_SCALING_PER_M;
     Some(Scan {
         t_ns,
         start_deg: f64::from(scan.start_angle_1e4deg) / LMS400_ANGLE_UNITS_PER_DEG,
@@ -173,41 +155,11 @@ pub fn decode_lms400(t_ns: u64, frame: &[u8]) -> Option<Scan> {
 
 /// Orientation, acceleration and rate of turn of an Xbus MTData2 frame; `None` if any is absent.
 pub fn decode_imu(t_ns: u64, bytes: &[u8]) -> Option<ImuSample> {
-    let mut framer = xbus::XbusFramer::new();
-    framer.push(bytes);
-    let frame = framer.try_read()?.ok()?;
-    if frame.mid != xbus::MID_MTDATA2 {
-        return None;
-    }
-    let (mut euler, mut acc, mut rate) = (None, None, None);
-    for p in mtdata2::decode(&frame.data).ok()? {
-        if let mtdata2::Mtdata2Packet::Vector { id, values } = p {
-            let v: Option<[f64; 3]> = values.get(..3).and_then(|v| v.try_into().ok());
-            match id & ID_TYPE_MASK {
-                ID_EULER => euler = v.map(|d| d.map(f64::to_radians)),
-                ID_ACCELERATION => acc = v,
-                ID_RATE_OF_TURN => rate = v,
-                _ => {}
-            }
-        }
-    }
+    let s = imu_sample::decode(bytes)?;
     Some(ImuSample {
         t_ns,
-        euler_rad: euler?,
-        specific_force_mps2: acc?,
-        rate_rad_s: rate?,
+        euler_rad: s.euler_deg?.map(f64::to_radians),
+        specific_force_mps2: s.acc_mps2?,
+        rate_rad_s: s.rate_of_turn_rad_s?,
     })
-}
-
-/// Ticks of a `$PRSODO` line; `None` for anything else.
-pub fn decode_ticks(bytes: &[u8]) -> Option<u32> {
-    let end = bytes
-        .iter()
-        .rposition(|&b| b != b'\r' && b != b'\n')
-        .map_or(0, |e| e + 1);
-    let frame = nmea_framing::check(bytes.get(..end)?).ok()?;
-    let sentence = nmea::parse(&frame).ok()?;
-    counter_line::from_sentence(&sentence)?
-        .ok()
-        .map(|c| c.ticks)
 }

@@ -14,7 +14,7 @@ pub mod noise_floor;
 pub mod resample;
 
 use roadscan::iri::{self, IriConfig};
-use roadscan::sensors::odo::counter_line::ticks_between;
+use roadscan::sensors::odo::chainage::{self, ChainageTrack};
 use thiserror::Error;
 
 pub use band::{Mount, PathSpec};
@@ -113,21 +113,9 @@ pub struct ScannedProfile {
     pub short_pieces: Vec<(f64, f64)>,
 }
 
-/// Distance of the vehicle at each odometer line, m.
-fn odometer_track(input: &RoughnessInput, cfg: &Config) -> Vec<(u64, f64)> {
-    let mut total: u64 = 0;
-    let mut prev: Option<u32> = None;
-    input
-        .odometer
-        .iter()
-        .map(|t| {
-            if let Some(p) = prev {
-                total += u64::from(ticks_between(p, t.ticks));
-            }
-            prev = Some(t.ticks);
-            (t.t_ns, cfg.start_m + total as f64 / cfg.ticks_per_m)
-        })
-        .collect()
+/// Distance of the vehicle at each odometer reading, m, and where the count broke.
+fn odometer_track(input: &RoughnessInput, cfg: &Config) -> ChainageTrack {
+    chainage::track(&input.odometer, cfg.ticks_per_m, cfg.start_m).unwrap_or_default()
 }
 
 fn interpolate(track: &[(u64, f64)], t_ns: u64) -> Option<f64> {
@@ -159,12 +147,18 @@ pub fn extract(
     for p in &cfg.paths {
         positive("path width_m", p.width_m)?;
     }
-    let track = odometer_track(input, cfg);
+    let ChainageTrack {
+        points: track,
+        breaks,
+        ..
+    } = odometer_track(input, cfg);
     if track.last().map(|l| l.1) <= track.first().map(|f| f.1) {
         return Err(WheelPathError::NoDistance { lines: track.len() });
     }
     let body = motion::body_motion(&input.imu, cfg.roll_tau_s);
     let mut lines: Vec<Vec<(f64, Option<f64>)>> = vec![Vec::new(); cfg.paths.len()];
+    // Per scan line: how many odometer breaks precede it (profiles never run across one).
+    let mut piece_of: Vec<usize> = Vec::new();
     let mut points = Vec::new();
     for scan in &input.scans {
         let (Some(x), Some((roll, height))) = (interpolate(&track, scan.t_ns), body.at(scan.t_ns))
@@ -185,6 +179,7 @@ pub fn extract(
         for (path, line) in cfg.paths.iter().zip(&mut lines) {
             line.push((x, band::band_average(&points, path, cfg.min_points)));
         }
+        piece_of.push(breaks.partition_point(|b| b.t_ns <= scan.t_ns));
     }
     Ok(cfg
         .paths
@@ -196,7 +191,7 @@ pub fn extract(
                 (Some(a), Some(b)) if line.len() > 1 => Some((b.0 - a.0) / (line.len() - 1) as f64),
                 _ => None,
             };
-            let (pieces, gaps) = resample::resample(&line, cfg.interval_m, cfg.max_gap_m);
+            let (pieces, gaps) = resample_between_breaks(&line, &piece_of, cfg);
             let (pieces, short): (Vec<_>, Vec<_>) = pieces
                 .into_iter()
                 .partition(|p| p.end_m() - p.start_m >= cfg.min_piece_m);
@@ -212,6 +207,37 @@ pub fn extract(
             }
         })
         .collect())
+}
+
+/// [`resample::resample`] on each run of scan lines between two odometer breaks; each break
+/// is a gap (the road on either side is not one profile).
+fn resample_between_breaks(
+    line: &[(f64, Option<f64>)],
+    piece_of: &[usize],
+    cfg: &Config,
+) -> (Vec<Piece>, Vec<Gap>) {
+    let (mut pieces, mut gaps) = (Vec::new(), Vec::new());
+    let mut start = 0;
+    while start < line.len() {
+        let group = piece_of.get(start).copied().unwrap_or(0);
+        let len = piece_of
+            .get(start..)
+            .map_or(0, |rest| rest.iter().take_while(|&&g| g == group).count())
+            .max(1);
+        let part = line.get(start..start + len).unwrap_or_default();
+        if start > 0 {
+            let before = line.get(start - 1).map_or(0.0, |p| p.0);
+            gaps.push(Gap {
+                from_m: before,
+                to_m: part.first().map_or(before, |p| p.0),
+            });
+        }
+        let (p, g) = resample::resample(part, cfg.interval_m, cfg.max_gap_m);
+        pieces.extend(p);
+        gaps.extend(g);
+        start += len;
+    }
+    (pieces, gaps)
 }
 
 /// IRI of a segment, from the RS of every piece that falls in it.

@@ -79,6 +79,17 @@ pub fn split_address(address: &str) -> Result<(&str, &str), SentenceError> {
     Ok(address.split_at(2))
 }
 
+/// One recorded line (CR LF optional) checked and decoded: the one way the recorder's stamps,
+/// its live status and the workbench read a recorded sentence. `None` when it does not
+/// frame or decode (the bytes stay in the run).
+pub fn parse_line(line: &[u8]) -> Option<Sentence> {
+    let mut end = line.len();
+    while end > 0 && matches!(line.get(end - 1), Some(b'\r' | b'\n')) {
+        end -= 1;
+    }
+    parse(&framing::check(line.get(..end)?).ok()?).ok()
+}
+
 /// Decode a checked frame.
 pub fn parse(frame: &NmeaFrame) -> Result<Sentence, SentenceError> {
     let (address, data) = frame.body.split_once(',').unwrap_or((&frame.body, ""));

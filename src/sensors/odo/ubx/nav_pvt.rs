@@ -12,7 +12,7 @@
 //! ```
 
 use super::{read_u16, read_u32, UbxMessageError};
-use crate::run::stamp::civil_from_days;
+use crate::civil_time::{self, civil_from_days};
 
 /// Latitude/longitude scale, degrees per LSB (NAV-PVT lon/lat).
 pub const DEG_PER_LSB_1E7: f64 = 1e-7;
@@ -94,18 +94,10 @@ impl NavPvt {
     }
 }
 
-/// Days since 1970-01-01 of a proleptic Gregorian date (H. Hinnant's civil-date algorithm).
+/// Days since 1970-01-01 of a date; `None` for a month or day out of range.
 fn days_from_civil(year: i64, month: u8, day: u8) -> Option<i64> {
-    if !(1..=12).contains(&month) || !(1..=31).contains(&day) {
-        return None;
-    }
-    let y = if month <= 2 { year - 1 } else { year };
-    let era = y.div_euclid(400);
-    let yoe = y - era * 400;
-    let m = i64::from(month);
-    let doy = (153 * (if m > 2 { m - 3 } else { m + 9 }) + 2) / 5 + i64::from(day) - 1;
-    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
-    Some(era * 146_097 + doe - 719_468)
+    ((1..=12).contains(&month) && (1..=31).contains(&day))
+        .then(|| civil_time::days_from_civil(year, i64::from(month), i64::from(day)))
 }
 
 pub fn parse(p: &[u8]) -> Result<NavPvt, UbxMessageError> {
