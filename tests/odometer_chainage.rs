@@ -40,7 +40,10 @@ fn counter_line_and_ubx_ticks_follow_the_true_distance_across_the_emulator_loop(
             let r = reading::decode(&msg.bytes).expect("every odometer frame decodes");
             let t_s = (msg.t_ns - model.t0_ns - lap * lap_ns) as f64 * 1e-9;
             if r.source == OdometerSource::CounterLine {
-                truth.push((msg.t_ns, lap as f64 * route_m + model.trajectory.at(t_s).distance_m));
+                truth.push((
+                    msg.t_ns,
+                    lap as f64 * route_m + model.trajectory.at(t_s).distance_m,
+                ));
             }
             readings.push((msg.t_ns, r));
         }
@@ -78,5 +81,8 @@ fn counter_line_and_ubx_ticks_follow_the_true_distance_across_the_emulator_loop(
         );
     }
     let end = line.points.last().unwrap().1;
-    assert!(end > 1.9 * route_m, "continuous across the loop: {end} m of {route_m} m a lap");
+    assert!(
+        end > 1.9 * route_m,
+        "continuous across the loop: {end} m of {route_m} m a lap"
+    );
 }

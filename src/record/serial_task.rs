@@ -307,8 +307,11 @@ impl StreamState {
             return;
         };
         warn!(sensor = %self.name, "{text}");
-        self.shared
-            .event(Event::new(EventKind::Gap, text).label(label).sensor(&self.name));
+        self.shared.event(
+            Event::new(EventKind::Gap, text)
+                .label(label)
+                .sensor(&self.name),
+        );
     }
 
     /// MTData2 PacketCounter: telegrams lost since the previous one.

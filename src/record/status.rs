@@ -340,13 +340,19 @@ mod tests {
     fn the_odometer_distance_carries_on_across_a_counter_reset() {
         let mut o = OdometerStatus::default();
         let ms = 1_000_000;
-        assert_eq!(o.reading(0, line(1000, 100), Some(1000.0)), Some(Step::Start));
+        assert_eq!(
+            o.reading(0, line(1000, 100), Some(1000.0)),
+            Some(Step::Start)
+        );
         o.reading(100 * ms, line(1100, 1100), Some(1000.0));
         assert_eq!(o.distance_m, Some(1.0));
         assert!((o.speed_mps.unwrap() - 10.0).abs() < 1e-9);
         // The emulator loops: count and clock start over. Not a 2^32 wrap.
         let step = o.reading(200 * ms, line(5, 7), Some(1000.0));
-        assert!(matches!(step, Some(Step::Reset { from: 1100, to: 7 })), "{step:?}");
+        assert!(
+            matches!(step, Some(Step::Reset { from: 1100, to: 7 })),
+            "{step:?}"
+        );
         assert_eq!(o.distance_m, Some(1.0));
         o.reading(300 * ms, line(105, 1007), Some(1000.0));
         assert_eq!(o.distance_m, Some(2.0));

@@ -215,7 +215,8 @@ pub fn track(
     start_m: f64,
 ) -> Option<ChainageTrack> {
     let source = preferred_source(readings.iter().map(|(_, r)| r));
-    let mut counter = CounterChainage::new(source.unwrap_or(OdometerSource::CounterLine), ticks_per_m)?;
+    let mut counter =
+        CounterChainage::new(source.unwrap_or(OdometerSource::CounterLine), ticks_per_m)?;
     let mut out = ChainageTrack {
         source,
         ..ChainageTrack::default()
@@ -251,14 +252,32 @@ mod tests {
         assert_eq!(c.push(0, 190_000), Step::Start);
         for i in 1..=100u64 {
             let step = c.push(i * 10 * MS, 190_000 + 10 * i as u32);
-            assert_eq!(step, Step::Moved { ticks: 10, wrapped: false });
+            assert_eq!(
+                step,
+                Step::Moved {
+                    ticks: 10,
+                    wrapped: false
+                }
+            );
         }
         assert!((c.distance_m() - 20.0).abs() < 1e-9);
         let step = c.push(1010 * MS, 3);
-        assert_eq!(step, Step::Reset { from: 191_000, to: 3 });
-        assert!((c.distance_m() - 20.0).abs() < 1e-9, "continuous across the reset");
+        assert_eq!(
+            step,
+            Step::Reset {
+                from: 191_000,
+                to: 3
+            }
+        );
+        assert!(
+            (c.distance_m() - 20.0).abs() < 1e-9,
+            "continuous across the reset"
+        );
         c.push(1020 * MS, 13);
-        assert!((c.distance_m() - 20.2).abs() < 1e-9, "resumes from where it was");
+        assert!(
+            (c.distance_m() - 20.2).abs() < 1e-9,
+            "resumes from where it was"
+        );
         assert_eq!(c.breaks(), (1, 0));
     }
 
@@ -266,7 +285,13 @@ mod tests {
     fn a_genuine_wrap_near_the_top_is_travel() {
         let mut c = CounterChainage::new(LINE, 50.0).unwrap();
         c.push(0, u32::MAX - 4);
-        assert_eq!(c.push(10 * MS, 5), Step::Moved { ticks: 10, wrapped: true });
+        assert_eq!(
+            c.push(10 * MS, 5),
+            Step::Moved {
+                ticks: 10,
+                wrapped: true
+            }
+        );
         // Not near the top: going back is a reset whatever the numbers.
         c.push(20 * MS, 2_000_000_000);
         let step = c.push(30 * MS, 1_999_999_990);
@@ -274,7 +299,13 @@ mod tests {
         // UBX wraps at 2^23.
         let mut u = CounterChainage::new(UBX, 50.0).unwrap();
         u.push(0, (1 << 23) - 3);
-        assert_eq!(u.push(10 * MS, 7), Step::Moved { ticks: 10, wrapped: true });
+        assert_eq!(
+            u.push(10 * MS, 7),
+            Step::Moved {
+                ticks: 10,
+                wrapped: true
+            }
+        );
     }
 
     #[test]
@@ -283,10 +314,16 @@ mod tests {
         c.push(0, 0);
         // 10 s later, 10 km further: 3600 km/h.
         let step = c.push(10_000 * MS, 500_000);
-        assert!(matches!(step, Step::Impossible { ticks: 500_000, .. }), "{step:?}");
+        assert!(
+            matches!(step, Step::Impossible { ticks: 500_000, .. }),
+            "{step:?}"
+        );
         assert_eq!(c.distance_m(), 0.0);
         // 10 s later, 250 m further (90 km/h): travel, from the new baseline.
-        assert!(matches!(c.push(20_000 * MS, 512_500), Step::Moved { ticks: 12_500, .. }));
+        assert!(matches!(
+            c.push(20_000 * MS, 512_500),
+            Step::Moved { ticks: 12_500, .. }
+        ));
         assert!((c.distance_m() - 250.0).abs() < 1e-9);
     }
 

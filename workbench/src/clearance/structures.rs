@@ -118,9 +118,7 @@ pub fn detect(
                 if at(i)
                     .zip(at(b))
                     .is_some_and(|(ci, cb)| ci - cb <= MAX_GAP_M)
-                    && sections
-                        .get(b)
-                        .is_some_and(|sb| !split(sb.t_ns, s.t_ns)) =>
+                    && sections.get(b).is_some_and(|sb| !split(sb.t_ns, s.t_ns)) =>
             {
                 Some((a, i))
             }

@@ -147,7 +147,12 @@ fn breaks_m(survey: &Survey, chain: &[Option<f64>]) -> Vec<f64> {
 /// holding a section are made: road not seen is skipped, never filled, so there is at most
 /// one stretch per section however far apart the chainages lie.
 fn stretches(chain: &[Option<f64>], breaks: &[f64], end: f64) -> Vec<(f64, f64)> {
-    let mut at: Vec<f64> = chain.iter().flatten().copied().filter(|c| c.is_finite()).collect();
+    let mut at: Vec<f64> = chain
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|c| c.is_finite())
+        .collect();
     at.sort_by(f64::total_cmp);
     let Some(&first) = at.first() else {
         return Vec::new();
@@ -165,7 +170,11 @@ fn stretches(chain: &[Option<f64>], breaks: &[f64], end: f64) -> Vec<(f64, f64)>
             .filter(|&b| b <= c && b > first)
             .fold(first, f64::max);
         let from = origin + ((c - origin) / STRETCH_M).floor() * STRETCH_M;
-        let cut = breaks.iter().copied().find(|&b| b > from).unwrap_or(f64::MAX);
+        let cut = breaks
+            .iter()
+            .copied()
+            .find(|&b| b > from)
+            .unwrap_or(f64::MAX);
         let to = (from + STRETCH_M).min(end).min(cut);
         out.push((from, to));
         k += at
@@ -342,7 +351,12 @@ mod tests {
         let got = stretches(&chain, &[], 1e8 + 10.0);
         assert_eq!(
             got,
-            vec![(0.0, 50.0), (50.0, 100.0), (100.0, 150.0), (1e8, 1e8 + 10.0)]
+            vec![
+                (0.0, 50.0),
+                (50.0, 100.0),
+                (100.0, 150.0),
+                (1e8, 1e8 + 10.0)
+            ]
         );
         // A break at 70 m: the grid starts again there.
         let chain: Vec<Option<f64>> = (0..=300).map(|i| Some(f64::from(i) * 0.4)).collect();
