@@ -31,6 +31,8 @@ const REOPEN_DELAY: Duration = Duration::from_millis(500);
 const READ_BYTES: usize = 4096;
 /// Garbage events are written at most this often per sensor (the bytes are all kept).
 const GARBAGE_EVENT_INTERVAL: Duration = Duration::from_secs(1);
+/// Odometer reset / impossible-step events likewise (each break is counted in the next one).
+const BREAK_EVENT_INTERVAL: Duration = Duration::from_secs(1);
 
 pub struct SerialContext {
     pub shared: Arc<Shared>,
@@ -196,6 +198,8 @@ struct StreamState {
     ticks_per_m: Option<f64>,
     garbage_since_event: u64,
     last_garbage_event: Option<Instant>,
+    breaks_since_event: u64,
+    last_break_event: Option<Instant>,
     clock: crate::timesync::Unwrapper,
     loss: LossCounter,
 }
@@ -213,6 +217,8 @@ impl StreamState {
             ticks_per_m: ctx.ticks_per_m,
             garbage_since_event: 0,
             last_garbage_event: None,
+            breaks_since_event: 0,
+            last_break_event: None,
             clock: Default::default(),
             loss: LossCounter::new(),
         }
@@ -291,7 +297,7 @@ impl StreamState {
             },
         });
         if let Some((step, source)) = step.flatten() {
-            self.odometer_break(step, source);
+            self.odometer_break(step, source, at);
         }
         let lost = s.counter.map(|c| self.count(c)).unwrap_or(0);
         self.shared.with_sensor(self.index, |st| {
@@ -302,16 +308,28 @@ impl StreamState {
 
     /// A counter reset or an impossible step of the odometer: an event at the chainage where
     /// it happened (the distance carries on from there).
-    fn odometer_break(&self, step: Step, source: OdometerSource) {
+    /// At most one event a second ([`BREAK_EVENT_INTERVAL`]): a counter that keeps going back
+    /// (an encoder that counts down at standstill) is one event with `count`, not hundreds.
+    fn odometer_break(&mut self, step: Step, source: OdometerSource, at: Instant) {
         let (Some(label), Some(text)) = (step.label(), step.describe(source)) else {
             return;
         };
-        warn!(sensor = %self.name, "{text}");
+        self.breaks_since_event += 1;
+        let due = self
+            .last_break_event
+            .is_none_or(|t| at.duration_since(t) >= BREAK_EVENT_INTERVAL);
+        if !due {
+            return;
+        }
+        warn!(sensor = %self.name, count = self.breaks_since_event, "{text}");
         self.shared.event(
             Event::new(EventKind::Gap, text)
                 .label(label)
-                .sensor(&self.name),
+                .sensor(&self.name)
+                .count(self.breaks_since_event),
         );
+        self.breaks_since_event = 0;
+        self.last_break_event = Some(at);
     }
 
     /// MTData2 PacketCounter: telegrams lost since the previous one.

@@ -11,7 +11,7 @@ use crate::sensors::lms::framing::FrameDecoder;
 use crate::sensors::lms::lms400::Lms400Scan;
 use crate::sensors::lms::scandata::ScanData;
 use crate::sensors::odo::counter_line;
-use crate::sensors::odo::ubx::{self, UbxFramer, UbxMessage};
+use crate::sensors::odo::ubx::{self, UbxMessage};
 
 /// Counter and clock of one message. Absent values are `None`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -72,13 +72,8 @@ pub fn mtdata2(wire: &[u8]) -> Stamp {
 
 /// UBX frame: ESF-MEAS carries the sensor time tag (ms).
 pub fn ubx(wire: &[u8]) -> Stamp {
-    let mut framer = UbxFramer::new();
-    framer.push(wire);
-    let Some(Ok(frame)) = framer.try_read() else {
-        return Stamp::default();
-    };
-    match ubx::decode(&frame) {
-        Ok(UbxMessage::EsfMeas(m)) => Stamp {
+    match ubx::decode_recorded(wire) {
+        Some(UbxMessage::EsfMeas(m)) => Stamp {
             sensor_clock_ns: Some(u64::from(m.time_tag_ms) * NS_PER_MS),
             ..Stamp::default()
         },

@@ -5,7 +5,7 @@
 use crate::sensors::gps::nmea;
 use crate::sensors::odo::counter_line::{self, CounterLine, Direction};
 use crate::sensors::odo::ubx::esf::{EsfValue, Wheel, TICK_COUNT_MASK};
-use crate::sensors::odo::ubx::{self, UbxFramer, UbxMessage};
+use crate::sensors::odo::ubx::{self, UbxMessage};
 
 /// Which odometer protocol a reading came from; each has its own counter width.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -70,10 +70,7 @@ pub fn decode(frame: &[u8]) -> Option<OdometerReading> {
 }
 
 fn ubx_single_tick(frame: &[u8]) -> Option<OdometerReading> {
-    let mut framer = UbxFramer::new();
-    framer.push(frame);
-    let frame = framer.try_read()?.ok()?;
-    let UbxMessage::EsfMeas(m) = ubx::decode(&frame).ok()? else {
+    let UbxMessage::EsfMeas(m) = ubx::decode_recorded(frame)? else {
         return None;
     };
     m.values.iter().find_map(|v| match *v {

@@ -108,6 +108,15 @@ pub fn message_name(class: u8, id: u8) -> String {
     }
 }
 
+/// The message in one recorded UBX frame (as the recorder's splitter cut it): the one way the
+/// recorder's stamps, its live status and the workbench read one. `None` unless the frame
+/// checks and its payload fits its layout.
+pub fn decode_recorded(frame: &[u8]) -> Option<UbxMessage> {
+    let mut framer = UbxFramer::new();
+    framer.push(frame);
+    decode(&framer.try_read()?.ok()?).ok()
+}
+
 /// Decode a checked frame's payload.
 pub fn decode(frame: &UbxFrame) -> Result<UbxMessage, UbxMessageError> {
     let p = &frame.payload;
