@@ -424,6 +424,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_break_lies_between_the_times_either_side_of_it() {
+        use roadscan::sensors::odo::chainage::Step;
+        let survey = Survey {
+            calibration: Calibration::default(),
+            sections: Vec::new(),
+            lms400: Vec::new(),
+            odometer: Vec::new(),
+            odometer_breaks: vec![ChainageBreak {
+                t_ns: 500,
+                chainage_m: 12.0,
+                step: Step::Reset { from: 900, to: 3 },
+            }],
+            yaw: Vec::new(),
+            events: Vec::new(),
+            duration_s: 1.0,
+            input: InputSummary::default(),
+        };
+        assert!(survey.break_between(400, 500));
+        assert!(survey.break_between(600, 499));
+        assert!(!survey.break_between(500, 600), "(a, b] leaves out a");
+        assert!(!survey.break_between(100, 499));
+    }
+
+    #[test]
     fn chainage_interpolates_between_odometer_lines() {
         let odo = [(1_000, 0.0), (2_000, 1.0), (3_000, 3.0)];
         assert_eq!(chainage_at(&odo, 500), None);

@@ -317,3 +317,43 @@ fn overhead_wall(s: &Section, left: bool) -> bool {
 fn side_walls(s: &Section) -> bool {
     overhead_wall(s, true) || overhead_wall(s, false)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::survey::OverheadPoint;
+
+    /// 100 sections 0.3 m apart, all under a flat deck at 5 m across ±4 m.
+    fn under_a_deck() -> Vec<Section> {
+        (0..100u64)
+            .map(|k| Section {
+                t_ns: k * 10,
+                chainage_m: Some(0.3 * k as f64),
+                ground: None,
+                right: None,
+                left: None,
+                stripes: Vec::new(),
+                overhead: (0..9)
+                    .map(|i| OverheadPoint {
+                        y_m: -4.0 + i as f32,
+                        h_m: 5.0,
+                        beam: i as u16,
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_structure_never_spans_an_odometer_break() {
+        let s = under_a_deck();
+        let whole = detect(&s, |_, _| false, -3.5, 3.5);
+        assert_eq!(whole.len(), 1);
+        assert!((whole[0].to_m - whole[0].from_m - 29.7).abs() < 1e-9);
+        // A reset between the 40th and 41st section (times 400 and 410): two structures.
+        let split = detect(&s, |a, b| a < 405 && b >= 405, -3.5, 3.5);
+        assert_eq!(split.len(), 2, "{split:?}");
+        assert_eq!((split[0].first, split[0].last), (0, 40));
+        assert_eq!((split[1].first, split[1].last), (41, 99));
+    }
+}
