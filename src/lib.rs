@@ -5,6 +5,7 @@
 
 pub mod calibration;
 pub mod capture;
+pub mod civil_time;
 pub mod console;
 pub mod control;
 pub mod iri;

@@ -19,6 +19,8 @@ use crate::run::schema::{Event, EventKind, Protocol};
 use crate::run::stamp::{self, Stamp};
 use crate::sensors::gps::nmea::UtcDate;
 use crate::sensors::lms::client::LossCounter;
+use crate::sensors::odo::chainage::Step;
+use crate::sensors::odo::reading::{self as odo_reading, OdometerSource};
 use crate::survey::{FlowControl, Parity, PpsLine, SerialSensor};
 
 /// Read timeout: how often the thread looks at the stop flag.
@@ -29,6 +31,8 @@ const REOPEN_DELAY: Duration = Duration::from_millis(500);
 const READ_BYTES: usize = 4096;
 /// Garbage events are written at most this often per sensor (the bytes are all kept).
 const GARBAGE_EVENT_INTERVAL: Duration = Duration::from_secs(1);
+/// Odometer reset / impossible-step events likewise (each break is counted in the next one).
+const BREAK_EVENT_INTERVAL: Duration = Duration::from_secs(1);
 
 pub struct SerialContext {
     pub shared: Arc<Shared>,
@@ -194,6 +198,8 @@ struct StreamState {
     ticks_per_m: Option<f64>,
     garbage_since_event: u64,
     last_garbage_event: Option<Instant>,
+    breaks_since_event: u64,
+    last_break_event: Option<Instant>,
     clock: crate::timesync::Unwrapper,
     loss: LossCounter,
 }
@@ -211,6 +217,8 @@ impl StreamState {
             ticks_per_m: ctx.ticks_per_m,
             garbage_since_event: 0,
             last_garbage_event: None,
+            breaks_since_event: 0,
+            last_break_event: None,
             clock: Default::default(),
             loss: LossCounter::new(),
         }
@@ -263,16 +271,65 @@ impl StreamState {
         }
         let protocol = self.protocol;
         let tpm = self.ticks_per_m;
-        self.shared.with_nav(|n| match protocol {
-            Protocol::Nmea | Protocol::CounterLine if !ubx => n.nmea(frame, tpm),
-            Protocol::Mtdata2 => n.mtdata2(frame),
-            _ => {}
+        let at_ns = self.shared.clock.utc_ns(at);
+        let odometer_source = match protocol {
+            Protocol::Ubx => OdometerSource::UbxSingleTick,
+            _ => OdometerSource::CounterLine,
+        };
+        let step = self.shared.with_nav(|n| match protocol {
+            Protocol::Mtdata2 => {
+                n.mtdata2(frame);
+                None
+            }
+            _ => match odo_reading::decode(frame) {
+                // The configured protocol names the odometer's source (a u-blox receiver
+                // sends its ticks among other messages, the emulator both forms).
+                Some(r) if r.source == odometer_source => n
+                    .odometer
+                    .reading(at_ns, r, tpm)
+                    .map(|step| (step, r.source)),
+                Some(_) => None,
+                None if !ubx => {
+                    n.nmea(frame);
+                    None
+                }
+                None => None,
+            },
         });
+        if let Some((step, source)) = step.flatten() {
+            self.odometer_break(step, source, at);
+        }
         let lost = s.counter.map(|c| self.count(c)).unwrap_or(0);
         self.shared.with_sensor(self.index, |st| {
             st.message(at, frame.len());
             st.lost += lost;
         });
+    }
+
+    /// A counter reset or an impossible step of the odometer: an event at the chainage where
+    /// it happened (the distance carries on from there).
+    /// At most one event a second ([`BREAK_EVENT_INTERVAL`]): a counter that keeps going back
+    /// (an encoder that counts down at standstill) is one event with `count`, not hundreds.
+    fn odometer_break(&mut self, step: Step, source: OdometerSource, at: Instant) {
+        let (Some(label), Some(text)) = (step.label(), step.describe(source)) else {
+            return;
+        };
+        self.breaks_since_event += 1;
+        let due = self
+            .last_break_event
+            .is_none_or(|t| at.duration_since(t) >= BREAK_EVENT_INTERVAL);
+        if !due {
+            return;
+        }
+        warn!(sensor = %self.name, count = self.breaks_since_event, "{text}");
+        self.shared.event(
+            Event::new(EventKind::Gap, text)
+                .label(label)
+                .sensor(&self.name)
+                .count(self.breaks_since_event),
+        );
+        self.breaks_since_event = 0;
+        self.last_break_event = Some(at);
     }
 
     /// MTData2 PacketCounter: telegrams lost since the previous one.
