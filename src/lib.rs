@@ -9,6 +9,7 @@ pub mod control;
 pub mod iri;
 pub mod logging;
 pub mod monitor;
+pub mod output;
 pub mod profile;
 pub mod record;
 pub mod run;

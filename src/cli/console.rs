@@ -31,7 +31,8 @@ pub struct Args {
     #[arg(long, value_name = "PATH")]
     pub config: Option<PathBuf>,
     /// Training/demo: start the emulator on this scene (samples/scenes/NAME.toml or a path),
-    /// then a recorder on it (with --config, default samples/survey.toml), then attach.
+    /// then a recorder on it (with --config, default the built-in samples/survey.toml), then
+    /// attach.
     #[arg(long, value_name = "SCENE")]
     pub sim: Option<String>,
     /// Emulator settings (mounts, noise) for --sim, e.g. samples/sim-roughness.toml.
@@ -62,12 +63,13 @@ const FRAME_LOW_BANDWIDTH: Duration = Duration::from_secs(1);
 const START_TIMEOUT: Duration = Duration::from_secs(15);
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
-    let survey_path = args.config.clone().or_else(|| {
-        args.sim
-            .is_some()
-            .then(|| PathBuf::from("samples/survey.toml"))
-    });
-    let survey = survey_path.as_deref().map(SurveyFile::load).transpose()?;
+    // --sim without --config: the built-in sample survey (the emulator's sensors), so the
+    // console trains anywhere, not only in a checkout of the repository.
+    let survey = match (&args.config, &args.sim) {
+        (Some(p), _) => Some(SurveyFile::load(p)?),
+        (None, Some(_)) => Some(SurveyFile::sample()?),
+        (None, None) => None,
+    };
     let socket = args
         .socket
         .clone()
@@ -76,8 +78,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let running = std::os::unix::net::UnixStream::connect(&socket).is_ok();
     let mut started = Vec::new();
     if !running {
-        if let (Some(survey), Some(path)) = (&survey, &survey_path) {
-            started = start_processes(&args, survey, path, &socket)?;
+        if let Some(survey) = &survey {
+            started = start_processes(&args, survey, &socket)?;
         }
     }
     let palette = match args.colors.as_str() {
@@ -108,10 +110,12 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         Err(e) => Err(e.into()),
     };
     restore_terminal();
-    result.map(|()| {
-        println!("console detached; the recorder goes on (`roadscan status`, `roadscan stop`)");
-        ExitCode::SUCCESS
-    })
+    result?;
+    writeln!(
+        std::io::stdout(),
+        "console detached; the recorder goes on (`roadscan status`, `roadscan stop`)"
+    )?;
+    Ok(ExitCode::SUCCESS)
 }
 
 fn restore_terminal() {
@@ -306,13 +310,39 @@ fn utc_stamp() -> String {
     )
 }
 
-fn detached(args: &[&std::ffi::OsStr], log: &Path) -> anyhow::Result<u32> {
+/// A process started by the console, with the log its error goes to.
+struct Started {
+    child: std::process::Child,
+    log: PathBuf,
+    log_start: u64,
+}
+
+impl Started {
+    fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// `Err` with the process's own words when it has exited.
+    fn check_alive(&mut self, what: &str) -> anyhow::Result<()> {
+        let Some(exit) = self.child.try_wait().context("cannot watch a started process")? else {
+            return Ok(());
+        };
+        let said = super::record::log_since(&self.log, self.log_start);
+        if said.is_empty() {
+            bail!("{what} exited at once ({exit}); see {}", self.log.display());
+        }
+        bail!("{what} exited at once ({exit}):\n{said}");
+    }
+}
+
+fn detached(args: &[&std::ffi::OsStr], log: &Path) -> anyhow::Result<Started> {
     let exe = std::env::current_exe().context("cannot find the roadscan binary")?;
     let out = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(log)
         .with_context(|| format!("cannot open {}", log.display()))?;
+    let log_start = out.metadata().map_or(0, |m| m.len());
     let err = out.try_clone()?;
     let mut cmd = std::process::Command::new(exe);
     cmd.args(args)
@@ -328,20 +358,59 @@ fn detached(args: &[&std::ffi::OsStr], log: &Path) -> anyhow::Result<u32> {
             Ok(())
         });
     }
-    Ok(cmd.spawn().context("cannot start a roadscan process")?.id())
+    let child = cmd.spawn().context("cannot start a roadscan process")?;
+    Ok(Started {
+        child,
+        log: log.to_owned(),
+        log_start,
+    })
 }
 
-fn scene_path(scene: &str) -> PathBuf {
+/// The shipped scenes, built in so `console --sim NAME` trains outside the repository too.
+const BUILT_IN_SCENES: &[(&str, &str)] = &[
+    ("concrete-car-park", include_str!("../../samples/scenes/concrete-car-park.toml")),
+    ("divided-highway", include_str!("../../samples/scenes/divided-highway.toml")),
+    ("gravel-track", include_str!("../../samples/scenes/gravel-track.toml")),
+    ("moore-park-tunnel", include_str!("../../samples/scenes/moore-park-tunnel.toml")),
+    ("pedestrian-bridge", include_str!("../../samples/scenes/pedestrian-bridge.toml")),
+    ("residential-loop", include_str!("../../samples/scenes/residential-loop.toml")),
+    ("steel-bridge", include_str!("../../samples/scenes/steel-bridge.toml")),
+    ("urban-street", include_str!("../../samples/scenes/urban-street.toml")),
+];
+
+/// The scene file for `--sim SCENE`: a path, `samples/scenes/SCENE.toml` of a checkout, or a
+/// built-in scene of that name written into `dir` (as `STAMP.scene.toml`).
+fn scene_path(scene: &str, dir: &Path, stamp: &str) -> anyhow::Result<PathBuf> {
     let p = PathBuf::from(scene);
     if p.exists() {
-        return p;
+        return Ok(p);
     }
-    PathBuf::from("samples/scenes").join(format!("{scene}.toml"))
+    let name = p
+        .file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let in_checkout = PathBuf::from("samples/scenes").join(format!("{name}.toml"));
+    if in_checkout.exists() {
+        return Ok(in_checkout);
+    }
+    let Some((_, text)) = BUILT_IN_SCENES.iter().find(|(n, _)| *n == name) else {
+        let names: Vec<&str> = BUILT_IN_SCENES.iter().map(|(n, _)| *n).collect();
+        bail!("no scene {scene}: give a scene file or one of {}", names.join(", "));
+    };
+    let out = dir.join(format!("{stamp}.scene.toml"));
+    roadscan::output::write(&out, text.as_bytes(), false)?;
+    Ok(out)
 }
 
-fn wait_until(what: &str, mut ready: impl FnMut() -> bool) -> anyhow::Result<()> {
+/// Waits for `ready`; a process that exits meanwhile is reported at once with its own error
+/// (the emulator's "address in use"), not after the timeout.
+fn wait_until(
+    what: &str,
+    started: &mut Started,
+    mut ready: impl FnMut() -> bool,
+) -> anyhow::Result<()> {
     let t0 = Instant::now();
     while !ready() {
+        started.check_alive(what)?;
         if t0.elapsed() > START_TIMEOUT {
             bail!(
                 "{what} did not come up within {} s",
@@ -357,13 +426,21 @@ fn wait_until(what: &str, mut ready: impl FnMut() -> bool) -> anyhow::Result<()>
 fn start_processes(
     args: &Args,
     survey: &SurveyFile,
-    survey_path: &Path,
     socket: &Path,
 ) -> anyhow::Result<Vec<String>> {
     std::fs::create_dir_all(&args.runs_dir)
         .with_context(|| format!("cannot create {}", args.runs_dir.display()))?;
     let stamp = utc_stamp();
     let run = args.runs_dir.join(format!("{stamp}.mcap"));
+    // The recorder reads its survey from a file: the built-in one is written beside the run.
+    let survey_path = match &args.config {
+        Some(p) => p.clone(),
+        None => {
+            let p = args.runs_dir.join(format!("{stamp}.survey.toml"));
+            roadscan::output::write(&p, survey.text.as_bytes(), false)?;
+            p
+        }
+    };
     let state = args
         .sim_state
         .clone()
@@ -372,10 +449,7 @@ fn start_processes(
     let mut log = Vec::new();
     let mut sim_pid = None;
     if let Some(scene) = &args.sim {
-        let scene = scene_path(scene);
-        if !scene.exists() {
-            bail!("no scene {} (samples/scenes/*.toml)", scene.display());
-        }
+        let scene = scene_path(scene, &args.runs_dir, &stamp)?;
         let _ = std::fs::remove_file(&state);
         let mut a: Vec<std::ffi::OsString> =
             vec!["sim".into(), "--scene".into(), scene.clone().into()];
@@ -394,8 +468,9 @@ fn start_processes(
         a.push("--state".into());
         a.push(state.clone().into());
         let refs: Vec<&std::ffi::OsStr> = a.iter().map(|s| s.as_os_str()).collect();
-        let pid = detached(&refs, &args.runs_dir.join(format!("{stamp}.sim.log")))?;
-        wait_until("the emulator", || {
+        let mut sim = detached(&refs, &args.runs_dir.join(format!("{stamp}.sim.log")))?;
+        let pid = sim.pid();
+        wait_until("the emulator", &mut sim, || {
             std::fs::read_to_string(&state)
                 .ok()
                 .and_then(|t| serde_json::from_str::<Value>(&t).ok())
@@ -420,8 +495,9 @@ fn start_processes(
         state.into(),
     ];
     let refs: Vec<&std::ffi::OsStr> = a.iter().map(|s| s.as_os_str()).collect();
-    let rec = detached(&refs, &run.with_extension("log"))?;
-    wait_until("the recorder", || {
+    let mut recorder = detached(&refs, &run.with_extension("log"))?;
+    let rec = recorder.pid();
+    wait_until("the recorder", &mut recorder, || {
         std::os::unix::net::UnixStream::connect(socket).is_ok()
     })?;
     log.push(format!(

@@ -3,7 +3,8 @@
 //!
 //! Faults never stop the run: a telegram that does not decode prints `{"error":…,"offset":…}`
 //! and decoding goes on; framing faults are counted in the summary. Exit 0 once the file was
-//! read, non-zero only when it cannot be read (or is a capture file that is malformed).
+//! read and held at least one frame; non-zero when it cannot be read, is a malformed capture
+//! file, or holds no frame of the format (the error says what was expected).
 
 pub(crate) mod json;
 
@@ -58,24 +59,11 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    // A closed pipe (`roadscan decode … | head`) ends the program quietly in `main`.
     match args.format {
-        Format::Auto | Format::Lms => match run_lms(&args) {
-            // `roadscan decode … | head` closes the pipe early: not an error.
-            Err(e) if is_broken_pipe(&e) => Ok(ExitCode::SUCCESS),
-            other => other,
-        },
+        Format::Auto | Format::Lms => run_lms(&args),
         other => decode_other(other, &args.file),
     }
-}
-
-fn is_broken_pipe(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        let io = c.downcast_ref::<std::io::Error>().map(std::io::Error::kind);
-        let json = c
-            .downcast_ref::<serde_json::Error>()
-            .and_then(serde_json::Error::io_error_kind);
-        io.or(json) == Some(std::io::ErrorKind::BrokenPipe)
-    })
 }
 
 /// NMEA, UBX and MTData2 captures: [`decode_nav_to_json_lines`] prints them.
@@ -89,12 +77,23 @@ fn decode_other(format: Format, file: &Path) -> anyhow::Result<ExitCode> {
     let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    let result = decode_nav_to_json_lines(nav, &bytes, &mut out).and_then(|_| out.flush());
-    match result {
-        Ok(()) => Ok(ExitCode::SUCCESS),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(ExitCode::SUCCESS),
-        Err(e) => Err(e).context("cannot write to stdout"),
+    let summary = decode_nav_to_json_lines(nav, &bytes, &mut out)
+        .and_then(|s| out.flush().map(|()| s))
+        .context("cannot write to stdout")?;
+    if summary.messages == 0 {
+        anyhow::bail!(
+            "{}: no {} message decoded in {} bytes ({}); is it the right --format?",
+            file.display(),
+            summary.format,
+            bytes.len(),
+            match format {
+                Format::Nmea => "expected NMEA 0183 sentences: $…*hh lines",
+                Format::Ubx => "expected u-blox UBX frames: 0xB5 0x62, class, id, length, payload, checksum",
+                _ => "expected Xsens Xbus frames: 0xFA 0xFF, MID, length, MTData2, checksum",
+            }
+        );
     }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Totals over all streams of the file.
@@ -192,6 +191,15 @@ fn run_lms(args: &Args) -> anyhow::Result<ExitCode> {
         }),
     )?;
     out.flush().context("cannot write to stdout")?;
+    if d.frames == 0 {
+        anyhow::bail!(
+            "{}: no SICK telegram found in {} bytes (expected CoLa-B frames: 02 02 02 02, \
+             length, payload, XOR checksum; or CoLa-A: STX … ETX; or a pcapng/pcap capture \
+             of ports 2111/2112); --format nmea|ubx|mtdata2 for GPS and IMU captures",
+            path.display(),
+            bytes.len()
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -82,6 +82,9 @@ enum Verb {
         /// Also save the scan's frame, byte for byte, to this file (`roadscan decode` reads it).
         #[arg(long, value_name = "PATH")]
         raw: Option<std::path::PathBuf>,
+        /// Overwrite --raw if it exists already.
+        #[arg(long)]
+        force: bool,
     },
     /// Stream scans and report rate, received and lost telegrams.
     Stream {
@@ -161,13 +164,13 @@ async fn run_async(args: Args) -> anyhow::Result<ExitCode> {
             print_config(&applied.read_back)?;
         }
         Verb::Config { .. } => anyhow::bail!("give --frequency and --resolution together"),
-        Verb::Scan { raw } => {
+        Verb::Scan { raw, force } => {
+            roadscan::output::ensure_free(raw.as_deref(), force)?;
             let mut client = LmsClient::connect(&args.addr, options).await?;
             let scan = client.poll_scan().await?;
             if let Some(path) = raw {
                 let bytes = encode_frame(scan.frame.dialect, &scan.frame.payload);
-                std::fs::write(&path, bytes)
-                    .with_context(|| format!("cannot write {}", path.display()))?;
+                roadscan::output::write(&path, &bytes, force)?;
             }
             say!("{}", scan_json(&scan.scan));
         }

@@ -55,6 +55,28 @@ pub enum Command {
     Info(info::Args),
 }
 
+impl Command {
+    /// Whether the verb writes only to stdout, files and TCP, so that the default SIGPIPE
+    /// action (a quiet end in a closed pipe) is safe; the recorder, its control-socket clients
+    /// and the console write to Unix sockets and children's pipes, where SIGPIPE would kill
+    /// them, and instead end quietly on the `EPIPE` error (see `main`).
+    pub fn writes_only_stdout_files_and_tcp(&self) -> bool {
+        match self {
+            Command::Sim(_)
+            | Command::Lms(_)
+            | Command::Demo(_)
+            | Command::Decode(_)
+            | Command::Recover(_)
+            | Command::Info(_) => true,
+            Command::Console(_)
+            | Command::Record(_)
+            | Command::Status(_)
+            | Command::Stop(_)
+            | Command::Event(_) => false,
+        }
+    }
+}
+
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Sim(args) => sim::run(args),

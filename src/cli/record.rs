@@ -6,10 +6,10 @@ use std::io::Write;
 use std::os::unix::process::CommandExt;
 use std::path::PathBuf;
 use std::process::{ExitCode, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use roadscan::control::default_socket;
+use roadscan::control::{default_socket, ControlClient, Request};
 use roadscan::record::{record, sim_state, RecordOptions};
 use roadscan::survey::SurveyFile;
 
@@ -35,9 +35,13 @@ pub struct Args {
     /// Close the run cleanly at this size (overrides the survey's `run.max_size_mb`).
     #[arg(long, value_name = "MB")]
     pub max_size_mb: Option<f64>,
-    /// Start in the background, in its own session, logging to RUN.log; prints the pid.
+    /// Start in the background, in its own session, logging to RUN.log; returns once the run
+    /// is open and every sensor has answered (exit 0, prints the pid), or with the reason.
     #[arg(long)]
     pub detach: bool,
+    /// With --detach: how long to wait for every sensor's first message, s.
+    #[arg(long, value_name = "S", default_value_t = 15.0, requires = "detach")]
+    pub ready_timeout: f64,
 }
 
 pub fn run(args: Args, verbose: u8) -> anyhow::Result<ExitCode> {
@@ -103,7 +107,22 @@ pub fn run(args: Args, verbose: u8) -> anyhow::Result<ExitCode> {
     }
 }
 
+/// Starts the recorder in its own session and waits until it records with every sensor
+/// answering; a child that dies is reported with its own error and exit code.
 fn detach(args: &Args, verbose: u8) -> anyhow::Result<ExitCode> {
+    // What the child would refuse, refused here with the reason on this terminal.
+    roadscan::output::ensure_new_run(&args.out)?;
+    anyhow::ensure!(
+        args.ready_timeout.is_finite() && args.ready_timeout > 0.0,
+        "--ready-timeout {}: expected seconds > 0",
+        args.ready_timeout
+    );
+    let survey = SurveyFile::load(&args.config)?;
+    let socket = args
+        .socket
+        .clone()
+        .or_else(|| survey.survey.run.socket.clone())
+        .unwrap_or_else(default_socket);
     let exe = std::env::current_exe().context("cannot find the roadscan binary")?;
     let log_path = args.out.with_extension("log");
     let log = std::fs::OpenOptions::new()
@@ -111,6 +130,7 @@ fn detach(args: &Args, verbose: u8) -> anyhow::Result<ExitCode> {
         .append(true)
         .open(&log_path)
         .with_context(|| format!("cannot open {}", log_path.display()))?;
+    let log_start = log.metadata().map_or(0, |m| m.len());
     let log2 = log.try_clone()?;
     let mut cmd = std::process::Command::new(exe);
     if verbose > 0 {
@@ -145,11 +165,95 @@ fn detach(args: &Args, verbose: u8) -> anyhow::Result<ExitCode> {
             Ok(())
         });
     }
-    let child = cmd.spawn().context("cannot start the recorder")?;
-    println!(
-        "recorder started: pid {}, log {}",
-        child.id(),
-        log_path.display()
-    );
-    Ok(ExitCode::SUCCESS)
+    let mut child = cmd.spawn().context("cannot start the recorder")?;
+    let deadline = Instant::now() + Duration::from_secs_f64(args.ready_timeout);
+    let mut waiting = "the control socket".to_owned();
+    loop {
+        if let Some(exit) = child.try_wait().context("cannot watch the recorder")? {
+            let said = log_since(&log_path, log_start);
+            eprintln!(
+                "error: the recorder exited at once ({exit}){}",
+                if said.is_empty() {
+                    format!("; see {}", log_path.display())
+                } else {
+                    format!(":\n{said}")
+                }
+            );
+            let code = exit.code().and_then(|c| u8::try_from(c).ok()).filter(|&c| c != 0);
+            return Ok(ExitCode::from(code.unwrap_or(super::EXIT_FAILURE)));
+        }
+        if let Some(v) = status_of(&socket, child.id()) {
+            match not_ready(&v) {
+                None => {
+                    writeln!(
+                        std::io::stdout(),
+                        "recorder started: pid {}, run {}, log {}",
+                        child.id(),
+                        args.out.display(),
+                        log_path.display()
+                    )?;
+                    return Ok(ExitCode::SUCCESS);
+                }
+                Some(why) => waiting = why,
+            }
+        }
+        if Instant::now() >= deadline {
+            eprintln!(
+                "error: the recorder (pid {}) runs, but after {} s still waits for {waiting}; \
+                 it keeps trying (log {}); `roadscan stop` ends it",
+                child.id(),
+                args.ready_timeout,
+                log_path.display()
+            );
+            return Ok(ExitCode::from(super::EXIT_FAILURE));
+        }
+        std::thread::sleep(READY_POLL);
+    }
+}
+
+/// How often `--detach` asks the new recorder whether it is ready.
+const READY_POLL: Duration = Duration::from_millis(200);
+
+/// The status of the recorder with process id `pid` on `socket`, if it answers.
+fn status_of(socket: &std::path::Path, pid: u32) -> Option<serde_json::Value> {
+    let mut client = ControlClient::connect(socket).ok()?;
+    let v = client.request(&Request::Status).ok()?;
+    let same = v.get("pid").and_then(serde_json::Value::as_u64) == Some(u64::from(pid));
+    same.then_some(v)
+}
+
+/// What a recorder's status still lacks to be recording: the run open and a first message
+/// from every sensor. `None` once ready.
+fn not_ready(status: &serde_json::Value) -> Option<String> {
+    use serde_json::Value;
+    if status.get("recording").and_then(Value::as_bool) != Some(true) {
+        return Some("the run to open".to_owned());
+    }
+    let silent: Vec<String> = status
+        .get("sensors")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .filter(|s| s.get("messages").and_then(Value::as_u64).unwrap_or(0) == 0)
+        .map(|s| {
+            let name = s.get("name").and_then(Value::as_str).unwrap_or("?");
+            match s.get("error").and_then(Value::as_str) {
+                Some(e) => format!("{name} ({e})"),
+                None => name.to_owned(),
+            }
+        })
+        .collect();
+    (!silent.is_empty()).then(|| format!("a first message from {}", silent.join(", ")))
+}
+
+/// What the child wrote to its log after `start` (its error), trimmed.
+pub(super) fn log_since(path: &std::path::Path, start: u64) -> String {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut text = String::new();
+    if let Ok(mut f) = std::fs::File::open(path) {
+        if f.seek(SeekFrom::Start(start)).is_ok() {
+            let _ = f.take(64 * 1024).read_to_string(&mut text);
+        }
+    }
+    text.trim().to_owned()
 }

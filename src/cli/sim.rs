@@ -43,6 +43,9 @@ pub struct Args {
     /// --out, write it and exit.
     #[arg(long, value_name = "FILE", requires = "scene")]
     pub(super) truth: Option<PathBuf>,
+    /// Overwrite --truth if it exists already (a run given to --out is never overwritten).
+    #[arg(long)]
+    pub(super) force: bool,
     /// Record the emulated survey to a run file instead of serving it.
     #[arg(long, value_name = "RUN.mcap", requires = "scene")]
     pub(super) out: Option<PathBuf>,

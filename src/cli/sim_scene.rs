@@ -25,6 +25,11 @@ const DEFAULT_LMS111: &str = "127.0.0.1:2111";
 const DEFAULT_LMS400: &str = "127.0.0.1:2112";
 
 pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
+    // Refused before any work; the run writer refuses an existing --out on its own.
+    roadscan::output::ensure_free(args.truth.as_deref(), args.force)?;
+    if let Some(out) = &args.out {
+        roadscan::output::ensure_new_run(out)?;
+    }
     let scene = Scene::load(scene_path)?;
     let mut settings = match &args.settings {
         Some(p) => SimSettings::load(p)?,
@@ -41,7 +46,7 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
     if let Some(out) = &args.out {
         let world = World::new(scene, &settings, seed)?;
         if let Some(truth_path) = &args.truth {
-            write_truth(&world, truth_path)?;
+            write_truth(&world, truth_path, args.force)?;
         }
         let duration_s = world.duration_s();
         let survey = match &args.survey {
@@ -60,7 +65,7 @@ pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
     }
     if let Some(truth_path) = &args.truth {
         let world = World::new(scene, &settings, seed)?;
-        write_truth(&world, truth_path)?;
+        write_truth(&world, truth_path, args.force)?;
         println!(
             "truth of {:.1} s written to {}",
             world.duration_s(),
@@ -94,10 +99,10 @@ fn warn_on_mount_mismatch(survey: &SurveyFile, settings: &SimSettings) {
     }
 }
 
-fn write_truth(world: &World, path: &Path) -> anyhow::Result<()> {
+fn write_truth(world: &World, path: &Path, force: bool) -> anyhow::Result<()> {
     let mut text = serde_json::to_vec(&world.truth()).context("cannot serialise the truth")?;
     text.push(b'\n');
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
+    Ok(roadscan::output::write(path, &text, force)?)
 }
 
 /// Default state file: `$XDG_RUNTIME_DIR/roadscan/sim.json`, else `/tmp/roadscan-sim-$UID.json`.

@@ -76,7 +76,7 @@ pub fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
 pub fn stop(args: StopArgs) -> anyhow::Result<ExitCode> {
     let mut client = ControlClient::connect(&socket(&args.socket))?;
     client.request(&Request::Stop).context("stop")?;
-    println!("recorder stopping");
+    writeln!(std::io::stdout(), "recorder stopping")?;
     Ok(ExitCode::SUCCESS)
 }
 

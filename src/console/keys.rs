@@ -41,6 +41,15 @@ pub const HELP: &[(&str, &str)] = &[
     ("q", "detach (recording goes on)"),
 ];
 
+/// What the screen's symbols mean, for the help overlay (symbol, meaning).
+pub const LEGEND: &[(&str, &str)] = &[
+    ("◆", "a scanner, at its mount (scan colour)"),
+    ("▲", "a marking in the latest LMS111 scan"),
+    ("| ^", "strip: painted line | other marking"),
+    ("Markings", "offset m (+ left of centre), f fade"),
+    ("amber", "rate off the survey's rate_hz, lost"),
+];
+
 /// Maps a key to an action; `typing` is true while the note prompt is open.
 pub fn action(key: KeyEvent, typing: bool) -> Option<Action> {
     if key.kind == KeyEventKind::Release {

@@ -7,160 +7,33 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::theme::Theme;
+use crate::run::schema::SensorKind;
 
 /// Console log lines kept.
 pub const LOG_LINES: usize = 50;
 
-/// One sensor line of the recorder's status (`sensors[]`).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct SensorView {
-    pub name: String,
-    pub kind: String,
-    pub source: String,
-    pub state: String,
-    pub rate_hz: Option<f64>,
-    pub configured_rate_hz: Option<f64>,
-    pub messages: u64,
-    pub lost: u64,
-    pub reconnects: u64,
-    pub last_age_s: Option<f64>,
-    pub lms: Option<LmsView>,
-    pub error: Option<String>,
-}
-
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
-#[serde(default)]
-pub struct LmsView {
-    pub frequency_hz: Option<f64>,
-    pub resolution_deg: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct GpsView {
-    pub fix_quality: Option<u8>,
-    pub satellites: Option<u16>,
-    pub hdop: Option<f64>,
-    pub lat_deg: Option<f64>,
-    pub lon_deg: Option<f64>,
-    pub alt_m: Option<f64>,
-    pub utc_time: Option<String>,
-    pub speed_mps: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct ImuView {
-    pub roll_deg: Option<f64>,
-    pub pitch_deg: Option<f64>,
-    pub yaw_deg: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct OdometerView {
-    pub distance_m: Option<f64>,
-    pub speed_mps: Option<f64>,
-}
-
-/// A clock's alignment to host time (`timesync[]`).
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct ClockView {
-    pub clock: String,
-    pub samples: Option<u64>,
-    pub offset_ns: Option<f64>,
-    pub jitter_ms: Option<f64>,
-    pub drift_ppm: Option<f64>,
-    pub healthy: bool,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct LiveScanView {
-    pub name: String,
-    pub model: String,
-    pub origin_mm: [i32; 2],
-    pub points: Vec<[i32; 3]>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct MarkingView {
-    pub lateral_m: f64,
-    pub width_m: f64,
-    pub remission: f64,
-    pub fade: Option<f64>,
-    pub is_line: bool,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct AlarmHitView {
-    pub lateral_m: f64,
-    pub fade: f64,
-    pub remission: f64,
-    pub road_remission: f64,
-    pub threshold: f64,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct AlarmView {
-    pub count: u64,
-    pub hit: AlarmHitView,
-    pub latency_ms: f64,
-    pub chainage_m: Option<f64>,
-    pub lat_deg: Option<f64>,
-    pub lon_deg: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct LiveView {
-    pub scans: Vec<LiveScanView>,
-    pub markings: Vec<MarkingView>,
-    pub road_remission: Option<f64>,
-    pub fade_alarm_above: Option<f64>,
-    pub max_scan_gap_mm: Option<f64>,
-    pub alarm: Option<AlarmView>,
-}
-
-/// The recorder's status object (docs/control-protocol.md); unknown fields are ignored and
-/// missing ones are `None`, so a newer recorder does not break an older console.
-#[derive(Debug, Clone, Default, Deserialize)]
-#[serde(default)]
-pub struct RecorderStatus {
-    pub recording: bool,
-    pub run: Option<String>,
-    pub pid: Option<u32>,
-    pub duration_s: Option<f64>,
-    pub file_bytes: Option<u64>,
-    pub free_disk_bytes: Option<u64>,
-    pub messages: Option<u64>,
-    pub writer_error: Option<String>,
-    pub sensors: Vec<SensorView>,
-    pub gps: GpsView,
-    pub imu: ImuView,
-    pub odometer: OdometerView,
-    pub timesync: Vec<ClockView>,
-    pub events: Vec<Value>,
-    pub live: Option<LiveView>,
-}
+/// The recorder's status, in the recorder's own types (no mirror to drift).
+pub use crate::record::status::{
+    GpsStatus, ImuStatus, LinkState, OdometerStatus, SensorStatus, Status as RecorderStatus,
+};
+/// The live view the recorder sends with `subscribe` `live: true`.
+pub use crate::record::live::{LiveAlarm, LiveMarking, LiveScan, LiveView};
 
 impl RecorderStatus {
+    /// Parses one status line of the control socket (docs/control-protocol.md).
     pub fn from_json(v: &Value) -> Result<Self, serde_json::Error> {
         Self::deserialize(v)
     }
 
     /// Ground speed: GPS when it has one, else the odometer.
     pub fn speed_mps(&self) -> Option<f64> {
-        self.gps.speed_mps.or(self.odometer.speed_mps)
+        self.nav.gps.speed_mps.or(self.nav.odometer.speed_mps)
     }
 
-    pub fn scanners(&self) -> impl Iterator<Item = &SensorView> {
-        self.sensors.iter().filter(|s| s.kind.starts_with("lms"))
+    pub fn scanners(&self) -> impl Iterator<Item = &SensorStatus> {
+        self.sensors
+            .iter()
+            .filter(|s| matches!(s.kind, SensorKind::Lms111 | SensorKind::Lms400))
     }
 }
 
@@ -232,6 +105,10 @@ pub struct Model {
     pub quit: bool,
     /// Largest acceptable LMS400 gap when the recorder does not say, mm.
     pub max_gap_mm_default: f64,
+    /// Console clock of the latest tick, s.
+    pub now_s: f64,
+    /// The scanner reconfigured last and when its data are valid again (console clock, s).
+    pub settling: Option<(String, f64)>,
 }
 
 impl Model {
@@ -255,6 +132,8 @@ impl Model {
             log: VecDeque::new(),
             quit: false,
             max_gap_mm_default: DEFAULT_MAX_GAP_MM,
+            now_s: 0.0,
+            settling: None,
         }
     }
 
@@ -274,7 +153,7 @@ impl Model {
     }
 
     /// The scanner the settings keys act on.
-    pub fn selected(&self) -> Option<&SensorView> {
+    pub fn selected(&self) -> Option<&SensorStatus> {
         self.status.as_ref()?.scanners().nth(self.selected_scanner)
     }
 
@@ -292,6 +171,12 @@ impl Model {
         Some(free / rate)
     }
 
+    /// Seconds until `scanner`'s data are valid after its reconfiguration, while it settles.
+    pub fn settling_s(&self, scanner: &str) -> Option<f64> {
+        let (name, until) = self.settling.as_ref()?;
+        (name == scanner && *until > self.now_s).then(|| until - self.now_s)
+    }
+
     pub fn max_gap_mm(&self) -> f64 {
         self.status
             .as_ref()
@@ -300,6 +185,10 @@ impl Model {
             .unwrap_or(self.max_gap_mm_default)
     }
 }
+
+/// After a frequency or resolution change a SICK LMS1xx needs about 30 s before its data are
+/// valid (reference sheet sick-lms-protocol.md, "after a frequency/resolution change").
+pub const LMS_SETTLING_S: f64 = 30.0;
 
 /// Largest acceptable LMS400 gap between scans by default, mm: the thesis drove at 70 km/h
 /// with a 52 mm gap at 370 Hz and found it fine for structure detail [thesis §3.7, Table 3.2].

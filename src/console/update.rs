@@ -2,9 +2,10 @@
 //! clock: times come in the messages), so it is tested without a terminal or a recorder.
 
 use super::keys::{action, Action};
-use super::model::{Model, SettingsDraft, Structure};
+use super::model::{Model, SettingsDraft, Structure, LMS_SETTLING_S};
 use super::msg::{Answered, Cmd, Msg};
 use crate::control::Request;
+use crate::run::schema::SensorKind;
 use crate::sensors::lms::{validate, Model as LmsModel};
 
 /// Subscription rate, normal and low-bandwidth, Hz.
@@ -24,11 +25,11 @@ const LMS111_RESOLUTIONS_DEG: &[f64] = &[0.25, 0.5];
 const LMS400_FREQUENCIES_HZ: &[f64] = &[250.0, 300.0, 370.0, 400.0, 500.0];
 const LMS400_RESOLUTIONS_DEG: &[f64] = &[0.1, 0.2, 0.25, 0.3636, 0.5, 1.0];
 
-fn lms_model(kind: &str) -> Option<LmsModel> {
+fn lms_model(kind: SensorKind) -> Option<LmsModel> {
     match kind {
-        "lms111" => Some(LmsModel::Lms111),
-        "lms400" => Some(LmsModel::Lms400),
-        _ => None,
+        SensorKind::Lms111 => Some(LmsModel::Lms111),
+        SensorKind::Lms400 => Some(LmsModel::Lms400),
+        SensorKind::Gps | SensorKind::Imu | SensorKind::Odometer => None,
     }
 }
 
@@ -45,8 +46,9 @@ fn next_after(choices: &[f64], current: f64) -> f64 {
 pub fn update(model: &mut Model, msg: Msg) -> Option<Cmd> {
     match msg {
         Msg::Key(key) => action(key, model.note.is_some()).and_then(|a| act(model, a)),
-        Msg::Tick { draw_ms, now_s: _ } => {
+        Msg::Tick { draw_ms, now_s } => {
             model.frame += 1;
+            model.now_s = now_s;
             model.banner_frames = model.banner_frames.saturating_sub(1);
             if draw_ms > SLOW_DRAW_MS && !model.low_bandwidth && !model.offered_low_bandwidth {
                 model.offered_low_bandwidth = true;
@@ -101,6 +103,11 @@ pub fn update(model: &mut Model, msg: Msg) -> Option<Cmd> {
                 Err(e) => model.log(format!("refused: {e}")),
             }
             if what == Answered::Settings {
+                if result.is_ok() {
+                    // The answer names the scanner first ("lms111: 25 Hz, 0.25°").
+                    let name = model.selected().map(|s| s.name.clone());
+                    model.settling = name.map(|n| (n, model.now_s + LMS_SETTLING_S));
+                }
                 model.settings_answer = Some(result);
             }
             None
@@ -157,7 +164,7 @@ fn act(model: &mut Model, a: Action) -> Option<Cmd> {
         }
         Action::NextFrequency | Action::NextResolution => {
             let s = model.selected()?;
-            let kind = lms_model(&s.kind)?;
+            let kind = lms_model(s.kind)?;
             let (freqs, ress) = match kind {
                 LmsModel::Lms111 => (LMS111_FREQUENCIES_HZ, LMS111_RESOLUTIONS_DEG),
                 LmsModel::Lms400 => (LMS400_FREQUENCIES_HZ, LMS400_RESOLUTIONS_DEG),
@@ -180,7 +187,7 @@ fn act(model: &mut Model, a: Action) -> Option<Cmd> {
             let d = model.draft?;
             let s = model.selected()?;
             let name = s.name.clone();
-            let kind = lms_model(&s.kind)?;
+            let kind = lms_model(s.kind)?;
             if let Err(e) = validate(kind, d.frequency_hz, d.resolution_deg) {
                 model.settings_answer = Some(Err(e.to_string()));
                 return None;

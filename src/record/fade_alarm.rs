@@ -7,7 +7,7 @@
 //! At 50 Hz, two confirming scans put the decision 20–40 ms after the first telegram that
 //! showed the worn paint, well inside the 100 ms budget (DESIGN.md "Budgets").
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::monitor::fade::FadeConfig;
 use crate::monitor::ScoredStripe;
@@ -39,7 +39,7 @@ impl Default for FadeAlarmConfig {
 }
 
 /// What the alarm saw when it fired: the most faded marking of the confirming scan.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FadeAlarmHit {
     /// Lateral position of the marking's centre in the vehicle frame (y left), m.
     pub lateral_m: f64,

@@ -8,7 +8,7 @@
 
 use std::time::{Duration, Instant};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::fade_alarm::{FadeAlarm, FadeAlarmConfig, FadeAlarmHit};
 use super::run_state::Shared;
@@ -25,7 +25,7 @@ pub const LIVE_DECIMATION: usize = 4;
 pub const LIVE_REFRESH: Duration = Duration::from_millis(50);
 
 /// The latest scan of one scanner, decimated, in the vehicle frame.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct LiveScan {
     pub name: String,
     pub model: String,
@@ -36,7 +36,7 @@ pub struct LiveScan {
 }
 
 /// One marking the monitor found in the latest LMS111 scan.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LiveMarking {
     /// Lateral distance of its centre from the vehicle centre line (y left), m.
     pub lateral_m: f64,
@@ -48,7 +48,7 @@ pub struct LiveMarking {
 }
 
 /// The last marker-fade alarm.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LiveAlarm {
     /// Alarms since the recorder started (the console rings when it grows).
     pub count: u64,
@@ -63,7 +63,7 @@ pub struct LiveAlarm {
 }
 
 /// What the console shows live.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct LiveView {
     pub scans: Vec<LiveScan>,
     pub markings: Vec<LiveMarking>,

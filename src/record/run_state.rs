@@ -97,7 +97,7 @@ impl Shared {
         max_bytes: Option<u64>,
     ) -> Self {
         let status = Status {
-            kind: "status",
+            kind: super::status::StatusType::Status,
             recording: false,
             run: None,
             pid: std::process::id(),
@@ -424,7 +424,7 @@ impl Shared {
 
     fn empty_status(&self) -> Status {
         Status {
-            kind: "status",
+            kind: super::status::StatusType::Status,
             recording: false,
             run: None,
             pid: std::process::id(),

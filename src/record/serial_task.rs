@@ -14,7 +14,7 @@ use tracing::{info, warn};
 use super::run_state::Shared;
 use super::sim_state;
 use super::split::{Piece, Splitter};
-use super::status::LinkState;
+use super::status::{Epoch, LinkState};
 use crate::run::schema::{Event, EventKind, Protocol};
 use crate::run::stamp::{self, Stamp};
 use crate::sensors::gps::nmea::UtcDate;
@@ -269,8 +269,19 @@ impl StreamState {
             _ => {}
         });
         let lost = s.counter.map(|c| self.count(c)).unwrap_or(0);
+        // Sentences of one GPS fix share its time (untimed GSA/GSV join it): the rate counts
+        // fixes, as `rate_hz` in the survey is given.
+        let epoch = match (protocol, ubx, s.utc_ns) {
+            (Protocol::Nmea, false, Some(t)) | (Protocol::Ubx, true, Some(t)) => Epoch::Stamped(t),
+            (Protocol::Nmea, false, None) => Epoch::Current,
+            (Protocol::Ubx, true, None) | (Protocol::CounterLine, false, _) => Epoch::Own,
+            (Protocol::Mtdata2, ..) => Epoch::Own,
+            // Another protocol on the same line (the emulator's ESF-MEAS beside the counter
+            // line): kept in the run, not counted in the configured protocol's rate.
+            _ => Epoch::Current,
+        };
         self.shared.with_sensor(self.index, |st| {
-            st.message(at, frame.len());
+            st.message_in_epoch(at, frame.len(), epoch);
             st.lost += lost;
         });
     }

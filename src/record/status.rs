@@ -1,10 +1,12 @@
 //! The recorder's live status: what `{"cmd":"status"}` answers and `roadscan status --json`
-//! prints. Sensor tasks update it as bytes arrive; the control server serialises it.
+//! prints. Sensor tasks update it as bytes arrive; the control server serialises it; the
+//! console and `--detach` read it back into the same types (one definition, no mirror).
+//! Unknown fields are ignored on reading, so a newer recorder does not break an older console.
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::run::schema::SensorKind;
@@ -20,10 +22,11 @@ pub const RATE_WINDOW: Duration = Duration::from_secs(2);
 pub const LAST_EVENTS: usize = 10;
 
 /// Link state of one sensor.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LinkState {
     /// Not connected yet, or reconnecting.
+    #[default]
     Connecting,
     /// Data arriving.
     Streaming,
@@ -33,36 +36,57 @@ pub enum LinkState {
     Error,
 }
 
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+/// Which measurement epoch a message belongs to, for the rate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Epoch {
+    /// An epoch of its own (a scan, an IMU packet, an odometer line).
+    Own,
+    /// The epoch of this sensor time stamp, ns (messages of one GPS fix share the fix's time).
+    Stamped(u64),
+    /// No time of its own: part of the current epoch (an NMEA GSA/GSV after the fix's GGA).
+    Current,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct LmsSettings {
     pub frequency_hz: Option<f64>,
     pub resolution_deg: Option<f64>,
 }
 
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SensorStatus {
     pub name: String,
     pub kind: SensorKind,
+    #[serde(default)]
     pub source: String,
+    #[serde(default)]
     pub state: LinkState,
     pub rate_hz: Option<f64>,
     pub configured_rate_hz: Option<f64>,
+    #[serde(default)]
     pub messages: u64,
+    #[serde(default)]
     pub bytes: u64,
     /// Telegrams missing by the sensor's counter.
+    #[serde(default)]
     pub lost: u64,
+    #[serde(default)]
     pub reconnects: u64,
     /// Bytes that did not frame (kept in the run's `unframed` channel).
+    #[serde(default)]
     pub unframed_bytes: u64,
     pub last_age_s: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lms: Option<LmsSettings>,
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
     #[serde(skip)]
     recent: VecDeque<Instant>,
     #[serde(skip)]
     last: Option<Instant>,
+    /// Time stamp of the last epoch counted in the rate (see [`Self::message_in_epoch`]).
+    #[serde(skip)]
+    last_epoch: Option<u64>,
 }
 
 impl SensorStatus {
@@ -89,15 +113,29 @@ impl SensorStatus {
             error: None,
             recent: VecDeque::new(),
             last: None,
+            last_epoch: None,
         }
     }
 
+    /// One message that is an epoch of its own (a scan, an IMU packet).
     pub fn message(&mut self, at: Instant, bytes: usize) {
+        self.message_in_epoch(at, bytes, Epoch::Own);
+    }
+
+    /// One message of an epoch: `rate_hz` counts epochs, as `configured_rate_hz` is given, so a
+    /// GPS sending seven NMEA sentences per 5 Hz fix reads 5 Hz, not 35.
+    pub fn message_in_epoch(&mut self, at: Instant, bytes: usize, epoch: Epoch) {
         self.messages += 1;
         self.bytes += bytes as u64;
         self.state = LinkState::Streaming;
         self.error = None;
         self.last = Some(at);
+        match epoch {
+            Epoch::Current if self.last_epoch.is_some() => return,
+            Epoch::Stamped(t) if self.last_epoch == Some(t) => return,
+            Epoch::Stamped(t) => self.last_epoch = Some(t),
+            Epoch::Own | Epoch::Current => {}
+        }
         self.recent.push_back(at);
         while self
             .recent
@@ -136,7 +174,8 @@ impl SensorStatus {
     }
 }
 
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct GpsStatus {
     pub fix_quality: Option<u8>,
     pub satellites: Option<u16>,
@@ -148,7 +187,8 @@ pub struct GpsStatus {
     pub speed_mps: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct OdometerStatus {
     pub ticks: Option<u32>,
     /// Travelled since the recorder started, from `calibration.odometer.ticks_per_m`.
@@ -160,7 +200,8 @@ pub struct OdometerStatus {
     previous: Option<(u64, u32)>,
 }
 
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ImuStatus {
     pub roll_deg: Option<f64>,
     pub pitch_deg: Option<f64>,
@@ -171,7 +212,8 @@ pub struct ImuStatus {
 const MPS_PER_KNOT: f64 = 1852.0 / 3600.0;
 
 /// Navigation values shown live, decoded from the sentences as they pass.
-#[derive(Debug, Clone, Default, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct NavStatus {
     pub gps: GpsStatus,
     pub odometer: OdometerStatus,
@@ -251,11 +293,20 @@ impl NavStatus {
     }
 }
 
+/// The `type` tag of a status answer (docs/control-protocol.md).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StatusType {
+    #[default]
+    Status,
+}
+
 /// Everything the status answer holds.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Status {
     #[serde(rename = "type")]
-    pub kind: &'static str,
+    pub kind: StatusType,
     pub recording: bool,
     pub run: Option<String>,
     pub pid: u32,
@@ -271,7 +322,7 @@ pub struct Status {
     pub timesync: Vec<ClockEstimate>,
     pub events: VecDeque<Value>,
     /// Latest scans, markings and fade alarm; only for `subscribe` with `live: true`.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub live: Option<super::live::LiveView>,
 }
 
@@ -313,6 +364,83 @@ mod tests {
         assert_eq!(s.state, LinkState::Streaming);
         s.refresh(t0 + Duration::from_millis(2000));
         assert_eq!(s.state, LinkState::Silent);
+    }
+
+    /// What the recorder sends, the console reads back whole: one definition, nothing dropped
+    /// or renamed on the way (the console used to mirror these types by hand, and they drifted).
+    #[test]
+    fn status_round_trips_through_json() {
+        let t0 = Instant::now();
+        let mut lms = SensorStatus::new("roof", SensorKind::Lms111, "10.0.0.2:2111", Some(50.0));
+        for i in 0..20 {
+            lms.message(t0 + Duration::from_millis(20 * i), 2_000);
+        }
+        lms.lost = 3;
+        lms.lms = Some(LmsSettings {
+            frequency_hz: Some(50.0),
+            resolution_deg: Some(0.5),
+        });
+        lms.refresh(t0 + Duration::from_millis(400));
+        let mut gps = SensorStatus::new("gps", SensorKind::Gps, "/dev/ttyUSB0", Some(5.0));
+        gps.state = LinkState::Error;
+        gps.error = Some("cannot open /dev/ttyUSB0".into());
+        let mut nav = NavStatus::default();
+        nav.nmea(
+            b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n",
+            None,
+        );
+        nav.odometer_ticks(1000, 100, Some(50.0));
+        nav.odometer_ticks(1100, 150, Some(50.0));
+        let mut st = Status {
+            recording: true,
+            run: Some("/runs/a.mcap".into()),
+            pid: 4242,
+            socket: "/tmp/roadscan-0/control.sock".into(),
+            duration_s: Some(12.5),
+            file_bytes: Some(1_234_567),
+            free_disk_bytes: Some(9_876_543_210),
+            messages: Some(777),
+            sensors: vec![lms, gps],
+            nav,
+            live: Some(crate::record::live::LiveView {
+                fade_alarm_above: 0.6,
+                max_scan_gap_mm: Some(55.0),
+                road_remission: Some(0.2),
+                ..Default::default()
+            }),
+            ..Status::default()
+        };
+        st.push_event(serde_json::json!({"kind": "mark", "label": "km_12"}));
+        let sent = serde_json::to_value(&st).unwrap();
+        assert_eq!(sent["type"], "status");
+        assert_eq!(sent["gps"]["satellites"], 8, "nav is flattened: {sent}");
+        let read = Status::deserialize(&sent).unwrap();
+        assert_eq!(serde_json::to_value(&read).unwrap(), sent);
+        assert_eq!(read.sensors[0].kind, SensorKind::Lms111);
+        assert_eq!(read.sensors[1].state, LinkState::Error);
+        assert_eq!(read.nav.odometer.distance_m, st.nav.odometer.distance_m);
+    }
+
+    #[test]
+    fn the_rate_counts_epochs_not_sentences() {
+        // 5 fixes per second, each of 7 sentences stamped with the fix's time.
+        let mut s = SensorStatus::new("gps", SensorKind::Gps, "x", Some(5.0));
+        let t0 = Instant::now();
+        for fix in 0..11u64 {
+            for k in 0..7u64 {
+                let at = t0 + Duration::from_millis(200 * fix + k);
+                let epoch = if k < 2 {
+                    Epoch::Stamped(1_000_000_000 + fix * 200_000_000)
+                } else {
+                    Epoch::Current
+                };
+                s.message_in_epoch(at, 80, epoch);
+            }
+        }
+        s.refresh(t0 + Duration::from_millis(2010));
+        let hz = s.rate_hz.unwrap();
+        assert!((hz - 5.0).abs() < 0.05, "{hz} Hz");
+        assert_eq!(s.messages, 77);
     }
 
     #[test]

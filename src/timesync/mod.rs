@@ -12,7 +12,7 @@
 use std::collections::VecDeque;
 
 use crate::stats::median;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Spans the window is cut into; each contributes its least-delayed sample.
 pub const SEGMENTS: usize = 8;
@@ -109,7 +109,7 @@ impl Unwrapper {
 }
 
 /// What the run and the status report for one clock.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClockEstimate {
     pub clock: String,
     pub samples: u64,

@@ -23,6 +23,11 @@ pub const HALF_WIDTH_M: f64 = 8.0;
 /// Height shown, m (tunnel ceilings up to ~6 m).
 pub const TOP_M: f64 = 6.5;
 
+/// Labels along the road (screen x, text): metres left (L) and right (R) of the centre line.
+const SCALE_ACROSS: [(f64, &str); 5] = [(-6.0, "6L"), (-3.0, "3L"), (0.0, "0"), (3.0, "3R"), (6.0, "6R")];
+/// Labels up the left edge (height above the road, text).
+const SCALE_UP: [(f64, &str); 3] = [(2.0, "2"), (4.0, "4"), (6.0, "6m")];
+
 /// Screen x of a vehicle-frame lateral position (y left → screen left).
 pub fn screen_x(y_m: f64) -> f64 {
     -y_m
@@ -80,8 +85,9 @@ impl Widget for CrossSection<'_> {
             .unwrap_or_default();
         let road = t.road;
         let marking = t.marking;
+        let label = t.dim;
         Canvas::default()
-            .block(panel(m, "Cross-section (vehicle frame, m)"))
+            .block(panel(m, "Cross-section m  ◆ scanner  ▲ marking"))
             .marker(Marker::Braille)
             .x_bounds([-HALF_WIDTH_M, HALF_WIDTH_M])
             .y_bounds([-0.5, TOP_M])
@@ -102,6 +108,13 @@ impl Widget for CrossSection<'_> {
                 }
                 for &(x, _) in &markings {
                     ctx.print(x, 0.0, Line::styled("▲", marking));
+                }
+                // The scale: metres left and right of the centre line, height above the road.
+                for (x, text) in SCALE_ACROSS {
+                    ctx.print(x, -0.5, Line::styled(text, label));
+                }
+                for (z, text) in SCALE_UP {
+                    ctx.print(-HALF_WIDTH_M, z, Line::styled(text, label));
                 }
             })
             .render(area, buf);

@@ -1,5 +1,7 @@
 //! Event log: the recorder's recent events (marks, alarms, gaps, reconnects) and the
-//! console's own lines, newest at the bottom.
+//! console's own lines, newest at the bottom. When they do not all fit, the console's lines go
+//! first, then the recorder's other events, and the operator's marks last: a burst of alarms
+//! never hides the mark the crew just made.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -28,6 +30,24 @@ pub fn describe(e: &Value) -> String {
     line
 }
 
+/// How long a line is kept when the panel is full: higher stays longer.
+const CONSOLE: u8 = 0;
+const RECORDER: u8 = 1;
+const MARK: u8 = 2;
+
+/// Drops the oldest lines of the lowest keep class until `rows` remain.
+fn fit<T>(lines: &mut Vec<(u8, T)>, rows: usize) {
+    while lines.len() > rows {
+        let lowest = lines.iter().map(|(k, _)| *k).min().unwrap_or(CONSOLE);
+        match lines.iter().position(|(k, _)| *k == lowest) {
+            Some(i) => {
+                lines.remove(i);
+            }
+            None => break,
+        }
+    }
+}
+
 impl Widget for Events<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let m = self.0;
@@ -35,19 +55,49 @@ impl Widget for Events<'_> {
         let block = panel(m, "Events");
         let rows = usize::from(block.inner(area).height);
         let recorder = m.status.iter().flat_map(|s| s.events.iter()).map(|e| {
-            let style = match e.get("kind").and_then(Value::as_str) {
+            let kind = e.get("kind").and_then(Value::as_str);
+            let style = match kind {
                 Some("alarm" | "error") => t.bad,
                 Some("gap" | "sensor_disconnected") => t.warn,
                 Some("mark") => t.ok,
                 _ => t.value,
             };
-            Line::styled(describe(e), style)
+            let keep = if kind == Some("mark") { MARK } else { RECORDER };
+            (keep, Line::styled(describe(e), style))
         });
-        let own = m.log.iter().map(|l| Line::styled(format!("› {l}"), t.dim));
+        let own = m
+            .log
+            .iter()
+            .map(|l| (CONSOLE, Line::styled(format!("› {l}"), t.dim)));
         // The recorder's events last: they are the run's record, the console's lines are asides.
-        let mut lines: Vec<Line> = own.chain(recorder).collect();
-        let skip = lines.len().saturating_sub(rows);
-        lines.drain(..skip);
-        Paragraph::new(lines).block(block).render(area, buf);
+        let mut lines: Vec<(u8, Line)> = own.chain(recorder).collect();
+        fit(&mut lines, rows);
+        Paragraph::new(lines.into_iter().map(|(_, l)| l).collect::<Vec<_>>())
+            .block(block)
+            .render(area, buf);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn marks_outlast_alarms_and_console_lines() {
+        let mut lines = vec![
+            (CONSOLE, "c1"),
+            (MARK, "m1"),
+            (RECORDER, "a1"),
+            (RECORDER, "a2"),
+            (CONSOLE, "c2"),
+            (RECORDER, "a3"),
+            (MARK, "m2"),
+            (RECORDER, "a4"),
+        ];
+        fit(&mut lines, 4);
+        let kept: Vec<&str> = lines.iter().map(|(_, l)| *l).collect();
+        assert_eq!(kept, ["m1", "a3", "m2", "a4"]);
+        fit(&mut lines, 1);
+        assert_eq!(lines, [(MARK, "m2")]);
     }
 }

@@ -23,7 +23,7 @@ impl Widget for LmsSettings<'_> {
                 let lms = s.lms.unwrap_or_default();
                 lines.push(Line::from(vec![
                     Span::styled(if sel { "▶" } else { " " }, t.title),
-                    Span::styled(format!("{:<7}", s.kind.to_uppercase()), t.label),
+                    Span::styled(format!("{:<7}", s.kind.name().to_uppercase()), t.label),
                     Span::styled(
                         format!(
                             "{:>4} Hz {:>6}°",
@@ -33,6 +33,12 @@ impl Widget for LmsSettings<'_> {
                         t.value,
                     ),
                 ]));
+                if let Some(left) = m.settling_s(&s.name) {
+                    lines.push(Line::styled(
+                        format!(" settling: data valid in {left:.0} s"),
+                        t.warn,
+                    ));
+                }
                 if sel {
                     if let Some(d) = m.draft {
                         lines.push(Line::styled(

@@ -33,7 +33,7 @@ impl Widget for Nav<'_> {
         let block = panel(m, "Navigation");
         let default = Default::default();
         let st = m.status.as_ref().unwrap_or(&default);
-        let g = &st.gps;
+        let g = &st.nav.gps;
         let fix_style = match g.fix_quality {
             Some(1..=5) => t.ok,
             _ => t.bad,
@@ -65,17 +65,17 @@ impl Widget for Nav<'_> {
             ]),
             Line::from(vec![
                 l("imu r "),
-                v(opt(st.imu.roll_deg, 1)),
+                v(opt(st.nav.imu.roll_deg, 1)),
                 l(" p "),
-                v(opt(st.imu.pitch_deg, 1)),
+                v(opt(st.nav.imu.pitch_deg, 1)),
                 l(" y "),
-                v(opt(st.imu.yaw_deg, 1)),
+                v(opt(st.nav.imu.yaw_deg, 1)),
             ]),
             Line::from(vec![
                 l("odo "),
-                v(kmh(st.odometer.speed_mps)),
+                v(kmh(st.nav.odometer.speed_mps)),
                 l(" km/h "),
-                v(opt(st.odometer.distance_m, 1)),
+                v(opt(st.nav.odometer.distance_m, 1)),
                 l(" m"),
             ]),
         ];

@@ -49,11 +49,12 @@ impl Widget for Recording<'_> {
                     if st.recording { t.bad } else { t.dim },
                 ),
                 v(file),
-            ]),
-            Line::from(vec![
-                v(st.file_bytes.map_or("-".into(), |b| size(b as f64))),
                 l(" "),
                 v(st.duration_s.map_or("-".into(), hms)),
+            ]),
+            // At most 38 columns (the panel's inside at 80×24): size, free disk, time left.
+            Line::from(vec![
+                v(st.file_bytes.map_or("-".into(), |b| size(b as f64))),
                 l(" free "),
                 v(st.free_disk_bytes.map_or("-".into(), |b| size(b as f64))),
                 l(" left "),

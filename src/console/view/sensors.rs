@@ -7,15 +7,25 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Cell, Row, Table, Widget};
 
 use super::{opt, panel};
-use crate::console::model::{Model, SensorView};
+use crate::console::model::{LinkState, Model, SensorStatus};
 
 pub struct Sensors<'a>(pub &'a Model);
 
-fn rate_ok(s: &SensorView) -> bool {
+fn rate_ok(s: &SensorStatus) -> bool {
     match (s.rate_hz, s.configured_rate_hz) {
         (Some(r), Some(c)) if c > 0.0 => (r / c - 1.0).abs() < 0.1,
         (Some(_), None) => true,
         _ => false,
+    }
+}
+
+/// The state as the status JSON names it.
+fn state_name(s: LinkState) -> &'static str {
+    match s {
+        LinkState::Connecting => "connecting",
+        LinkState::Streaming => "streaming",
+        LinkState::Silent => "silent",
+        LinkState::Error => "error",
     }
 }
 
@@ -30,10 +40,10 @@ impl Widget for Sensors<'_> {
             return;
         };
         let rows = st.sensors.iter().map(|s| {
-            let state_style = match s.state.as_str() {
-                "streaming" => t.ok,
-                "error" => t.bad,
-                _ => t.warn,
+            let state_style = match s.state {
+                LinkState::Streaming => t.ok,
+                LinkState::Error => t.bad,
+                LinkState::Connecting | LinkState::Silent => t.warn,
             };
             let clock = st.timesync.iter().find(|c| c.clock == s.name);
             let sync = match clock {
@@ -44,7 +54,7 @@ impl Widget for Sensors<'_> {
             let rate = format!("{}/{}", opt(s.rate_hz, 0), opt(s.configured_rate_hz, 0));
             Row::new(vec![
                 Cell::from(s.name.to_uppercase()),
-                Cell::from(Span::styled(s.state.clone(), state_style)),
+                Cell::from(Span::styled(state_name(s.state), state_style)),
                 Cell::from(Span::styled(
                     rate,
                     if rate_ok(s) { t.value } else { t.warn },

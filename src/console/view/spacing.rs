@@ -8,6 +8,7 @@ use ratatui::widgets::{Paragraph, Widget};
 
 use super::panel;
 use crate::console::model::Model;
+use crate::run::schema::SensorKind;
 
 pub struct Spacing<'a>(pub &'a Model);
 
@@ -30,14 +31,14 @@ impl Widget for Spacing<'_> {
                 let f = s.lms.and_then(|l| l.frequency_hz).or(s.rate_hz);
                 let gap = kmh.zip(f).and_then(|(v, f)| gap_mm(v, f));
                 let (text, style) = match gap {
-                    Some(g) if s.kind == "lms400" && g > max => {
+                    Some(g) if s.kind == SensorKind::Lms400 && g > max => {
                         (format!("{g:.0} mm > {max:.0} SLOW DOWN"), t.bad)
                     }
                     Some(g) => (format!("{g:.0} mm"), t.value),
                     None => ("-".into(), t.dim),
                 };
                 lines.push(Line::from(vec![
-                    Span::styled(format!("{:<7}", s.kind.to_uppercase()), t.label),
+                    Span::styled(format!("{:<7}", s.kind.name().to_uppercase()), t.label),
                     Span::styled(text, style),
                 ]));
             }

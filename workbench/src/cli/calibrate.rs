@@ -18,6 +18,9 @@ pub struct Args {
     /// Also write the `[calibration.lms111.range_bias]` fragment to this file.
     #[arg(long, value_name = "FILE.toml")]
     pub out: Option<PathBuf>,
+    /// Overwrite --out if it exists already.
+    #[arg(long)]
+    pub force: bool,
     /// Width of an angle bin, degrees.
     #[arg(long, value_name = "DEG", default_value_t = EstimateConfig::default().bin_deg)]
     pub bin: f64,
@@ -27,6 +30,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if !(args.bin >= 0.5 && args.bin <= 30.0) {
         anyhow::bail!("--bin must be 0.5…30 degrees, got {}", args.bin);
     }
+    roadscan::output::ensure_free(args.out.as_deref(), args.force)?;
     // The raw ranges as the scanners sent them (no correction, no spot correction).
     let mut choice = match &args.input.survey {
         Some(p) => CalibrationChoice::from_survey_file(p)?,
@@ -87,7 +91,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let fragment = est.toml_fragment(&comments);
     println!("\n{fragment}");
     if let Some(path) = &args.out {
-        std::fs::write(path, &fragment).with_context(|| format!("writing {}", path.display()))?;
+        roadscan::output::write(path, fragment.as_bytes(), args.force)?;
     }
     Ok(ExitCode::SUCCESS)
 }

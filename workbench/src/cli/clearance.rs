@@ -3,26 +3,40 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use super::process::EXIT_REQUIREMENT_FAILED;
 use super::run_args::RunArgs;
+use roadscan::output;
 use roadscan_workbench::clearance::{clearance, LaneClearance};
-use roadscan_workbench::table;
+use roadscan_workbench::{table, text_table};
 
 /// One stretch of equal minima longer than this is reported as a flat minimum, m.
 const FLAT_MINIMUM_M: f64 = 1.0;
 
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  measured; every measured lane clears --required (or none was given)
+  1  bad input: run missing, unreadable, not a run; or an option out of range
+  2  usage error
+  3  measured, but a lane is below --required
+  4  --csv/--parquet not written: the file exists (use --force) or cannot be created";
+
 #[derive(Debug, clap::Args)]
+#[command(after_help = EXIT_CODES)]
 pub struct Args {
     #[command(flatten)]
     pub input: RunArgs,
     /// Print JSON (the shape of the emulator truth's `structures`) instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Also write the table as CSV.
+    /// Also write the table as CSV (lengths in m, to the millimetre).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Also write the table as Parquet.
     #[arg(long, value_name = "FILE")]
     pub parquet: Option<PathBuf>,
+    /// Overwrite --csv/--parquet files that exist already.
+    #[arg(long)]
+    pub force: bool,
     /// Required (posted) clearance for pass/fail, m (4.3, 4.6, 4.9 and 5.1 are common).
     #[arg(long, value_name = "M")]
     pub required: Option<f64>,
@@ -32,14 +46,16 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     if args.required.is_some_and(|r| !(r > 0.0 && r < 20.0)) {
         anyhow::bail!("--required must be a height in metres (0…20)");
     }
+    // Refused before the run is read, not after minutes of work.
+    output::ensure_free(args.csv.iter().chain(&args.parquet).map(PathBuf::as_path), args.force)?;
     let survey = args.input.survey()?;
     let result = clearance(&survey, args.required);
     let mut df = table::clearance_frame(&result)?;
     if let Some(path) = &args.csv {
-        table::write_csv(&mut df, path)?;
+        table::write_csv(&mut df, path, args.force)?;
     }
     if let Some(path) = &args.parquet {
-        table::write_parquet(&mut df, path)?;
+        table::write_parquet(&mut df, path, args.force)?;
     }
     if args.json {
         let out = serde_json::json!({
@@ -51,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     } else if result.is_empty() {
         println!("{}: no overhead structure found", args.input.run.display());
     } else {
-        println!("{df}");
+        println!("{}", text_table::clearance(&result, args.required));
     }
     if !args.json {
         for st in result.iter().filter(|s| !s.measured) {
@@ -87,6 +103,17 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
                 );
             }
         }
+    }
+    let below = result
+        .iter()
+        .flat_map(|s| &s.lanes)
+        .filter(|l| l.pass == Some(false))
+        .count();
+    if below > 0 {
+        if let Some(r) = args.required {
+            eprintln!("{below} lane(s) below the required clearance of {r} m");
+        }
+        return Ok(ExitCode::from(EXIT_REQUIREMENT_FAILED));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,4 +1,5 @@
-//! Verbs of `roadscan-workbench`; each built verb lives in its own file.
+//! Verbs of `roadscan-workbench`; each verb lives in its own file. Only built verbs are listed:
+//! planned ones (reports, batch, 3D view, exports, visual odometry) join when they work.
 
 mod calibrate;
 mod clearance;
@@ -8,15 +9,12 @@ mod process;
 mod road;
 mod run_args;
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
 /// Exit code for a failure that scripts can tell from success (0) and usage errors (2, clap's).
 pub const EXIT_FAILURE: u8 = 1;
-/// Exit code for a verb that this build does not provide yet.
-pub const EXIT_UNAVAILABLE: u8 = 69; // EX_UNAVAILABLE, sysexits.h
 
 /// roadscan-workbench — office processing of roadscan survey runs.
 #[derive(Debug, Parser)]
@@ -41,38 +39,14 @@ pub enum Command {
     Calibrate(calibrate::Args),
     /// Road inventory of a run: lines, lanes, curbs, markings.
     Road(road::Args),
-    /// Visual-odometry trajectory (PURSAC) of a run's camera images.
-    Vo(Planned),
-    /// PDF survey report of a processed run.
-    Report(Planned),
-    /// Process many runs in one go.
-    Batch(Planned),
-    /// Interactive 3D view of a run's point cloud.
-    View(Planned),
-    /// Export point clouds and tables (LAS, GeoJSON, CSV, ERD, Parquet).
-    Export(Planned),
-}
-
-/// Arguments of a verb that is planned but not in this build yet.
-#[derive(Debug, clap::Args)]
-pub struct Planned {
-    /// Run file(s) (.mcap).
-    pub inputs: Vec<PathBuf>,
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    let verb = match cli.command {
-        Command::Iri(args) => return iri::run(args),
-        Command::Process(args) => return process::run(args),
-        Command::Clearance(args) => return clearance::run(args),
-        Command::Calibrate(args) => return calibrate::run(args),
-        Command::Road(args) => return road::run(args),
-        Command::Vo(_) => "vo",
-        Command::Report(_) => "report",
-        Command::Batch(_) => "batch",
-        Command::View(_) => "view",
-        Command::Export(_) => "export",
-    };
-    eprintln!("roadscan-workbench {verb}: not in this build yet (see CHANGELOG.md for what is)");
-    Ok(ExitCode::from(EXIT_UNAVAILABLE))
+    match cli.command {
+        Command::Iri(args) => iri::run(args),
+        Command::Process(args) => process::run(args),
+        Command::Clearance(args) => clearance::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
+        Command::Road(args) => road::run(args),
+    }
 }

@@ -201,15 +201,15 @@ fn write_outputs(
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let mut df = table::clearance_frame(structures)?;
-    write_tables(&mut df, &dir.join("clearance"))?;
+    write_tables(&mut df, &dir.join("clearance"), args.force)?;
     let cl = json!({
         "run": args.input.run.display().to_string(),
         "required_clearance_m": args.required,
         "structures": structures,
     });
-    write_json(&dir.join("clearance.json"), &cl)?;
+    write_json(&dir.join("clearance.json"), &cl, args.force)?;
     for (name, df) in &mut table::inventory_frames(inv)? {
-        write_tables(df, &dir.join(format!("road-{name}")))?;
+        write_tables(df, &dir.join(format!("road-{name}")), args.force)?;
     }
     // As `road --json`: top-level keys as the emulator's truth file.
     let road = json!({
@@ -219,17 +219,17 @@ fn write_outputs(
         "markings": inv.markings,
         "unobserved": inv.unobserved,
     });
-    write_json(&dir.join("road.json"), &road)
+    write_json(&dir.join("road.json"), &road, args.force)
 }
 
-fn write_tables(df: &mut DataFrame, base: &Path) -> anyhow::Result<()> {
-    table::write_csv(df, &base.with_extension("csv"))?;
-    table::write_parquet(df, &base.with_extension("parquet"))
+fn write_tables(df: &mut DataFrame, base: &Path, force: bool) -> anyhow::Result<()> {
+    table::write_csv(df, &base.with_extension("csv"), force)?;
+    table::write_parquet(df, &base.with_extension("parquet"), force)
 }
 
-fn write_json(path: &Path, v: &serde_json::Value) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(v)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+fn write_json(path: &Path, v: &serde_json::Value, force: bool) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(v)? + "\n";
+    Ok(roadscan::output::write(path, text.as_bytes(), force)?)
 }
 
 /// Lanes measured below the required clearance.

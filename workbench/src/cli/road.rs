@@ -7,7 +7,8 @@ use super::run_args::RunArgs;
 use roadscan_workbench::inventory::{inventory_with, InventoryConfig};
 use roadscan_workbench::reduce::Needs;
 use roadscan_workbench::survey::CollectOptions;
-use roadscan_workbench::table;
+use roadscan::output;
+use roadscan_workbench::{table, text_table};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -22,6 +23,9 @@ pub struct Args {
     /// Also write the tables as Parquet: FILE-lanes.parquet, …
     #[arg(long, value_name = "FILE")]
     pub parquet: Option<PathBuf>,
+    /// Overwrite --csv/--parquet files that exist already.
+    #[arg(long)]
+    pub force: bool,
     /// Fade index above which a marking is flagged for repainting.
     #[arg(long, value_name = "F", default_value_t = 0.5)]
     pub fade_threshold: f64,
@@ -31,7 +35,16 @@ pub struct Args {
     pub start_chainage: f64,
 }
 
+/// The inventory's tables, in the order of [`table::inventory_frames`].
+const TABLES: [&str; 4] = ["lanes", "lines", "curbs", "markings"];
+
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let outputs: Vec<PathBuf> = [&args.csv, &args.parquet]
+        .into_iter()
+        .flatten()
+        .flat_map(|p| TABLES.map(|name| table::with_suffix(p, name)))
+        .collect();
+    output::ensure_free(outputs.iter().map(PathBuf::as_path), args.force)?;
     // The inventory does not use the LMS400.
     let survey = args.input.survey_with(&CollectOptions {
         needs: Needs { lms400: false },
@@ -42,10 +55,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     let mut frames = table::inventory_frames(&inv)?;
     for (name, df) in &mut frames {
         if let Some(path) = &args.csv {
-            table::write_csv(df, &table::with_suffix(path, name))?;
+            table::write_csv(df, &table::with_suffix(path, name), args.force)?;
         }
         if let Some(path) = &args.parquet {
-            table::write_parquet(df, &table::with_suffix(path, name))?;
+            table::write_parquet(df, &table::with_suffix(path, name), args.force)?;
         }
     }
     if args.json {
@@ -60,8 +73,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         });
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        for (name, df) in &frames {
-            println!("{name}:\n{df}\n");
+        for (name, text) in text_table::inventory(&inv) {
+            println!("{name}:\n{text}\n");
         }
     }
     Ok(ExitCode::SUCCESS)
