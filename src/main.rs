@@ -18,7 +18,7 @@ fn main() -> ExitCode {
         // `… | head`: the reader has what it wanted.
         Err(err) if output::is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
-            eprintln!("error: {err:#}");
+            eprintln!("error: {}", output::error_text(&err));
             ExitCode::from(output::exit_code(&err, cli::EXIT_FAILURE))
         }
     }

@@ -103,6 +103,23 @@ pub fn exit_code(err: &anyhow::Error, failure: u8) -> u8 {
     }
 }
 
+/// The error and its causes on one line, each said once: a cause whose text its context already
+/// quotes (`cannot open x: No such file` over `No such file`) is left out.
+pub fn error_text(err: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in err.chain() {
+        let said = cause.to_string();
+        if said.is_empty() || text.contains(&said) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&said);
+    }
+    text
+}
+
 /// Whether `err` is stdout's reader having gone away (`… | head`): the end a pipe expects,
 /// not a failure to report.
 pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
@@ -152,6 +169,21 @@ mod tests {
         let code = exit_code(&anyhow::Error::new(err).context("clearance"), 1);
         assert_eq!(code, EXIT_OUTPUT);
         std::fs::remove_file(&p).ok();
+    }
+
+    #[test]
+    fn a_cause_already_quoted_is_not_said_again() {
+        #[derive(Debug, thiserror::Error)]
+        #[error("cannot open x.mcap: {0}")]
+        struct Quoting(#[source] io::Error);
+        let os = io::Error::from(io::ErrorKind::NotFound);
+        let err = anyhow::Error::new(Quoting(os)).context("reading x.mcap");
+        let text = error_text(&err);
+        assert_eq!(text.matches("not found").count(), 1, "{text}");
+        assert!(
+            text.starts_with("reading x.mcap: cannot open x.mcap"),
+            "{text}"
+        );
     }
 
     #[test]

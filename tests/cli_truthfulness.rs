@@ -89,7 +89,10 @@ fn record_detach_onto_an_existing_run_fails_with_the_reason() {
     ]);
     assert_ne!(code, Some(0), "{out}{err}");
     assert!(!out.contains("recorder started"), "{out}");
-    assert!(err.contains("never overwritten") && err.contains(s(&run_path)), "{err}");
+    assert!(
+        err.contains("never overwritten") && err.contains(s(&run_path)),
+        "{err}"
+    );
     assert_eq!(std::fs::read_to_string(&run_path).unwrap(), "an old run");
 }
 
@@ -102,10 +105,9 @@ fn record_detach_waits_for_the_sensors_and_names_the_silent_ones() {
     drop(listener);
     // The sample survey, its scanners at an address nobody listens on, its serial sensors on
     // an emulator that does not run.
-    let sample = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/survey.toml"),
-    )
-    .unwrap();
+    let sample =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/survey.toml"))
+            .unwrap();
     let survey = tmp("silent.toml");
     std::fs::write(
         &survey,
@@ -144,7 +146,10 @@ fn decode_of_a_file_without_frames_fails_and_says_what_it_expected() {
     std::fs::write(&junk, b"no telegram in here, only text\n").unwrap();
     let (code, _, err) = run(&["decode", s(&junk)]);
     assert_eq!(code, Some(1), "{err}");
-    assert!(err.contains("no SICK telegram") && err.contains("CoLa-B"), "{err}");
+    assert!(
+        err.contains("no SICK telegram") && err.contains("CoLa-B"),
+        "{err}"
+    );
     let (code, _, err) = run(&["decode", "--format", "nmea", s(&junk)]);
     assert_eq!(code, Some(1), "{err}");
     assert!(err.contains("NMEA 0183"), "{err}");

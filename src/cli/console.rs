@@ -324,7 +324,11 @@ impl Started {
 
     /// `Err` with the process's own words when it has exited.
     fn check_alive(&mut self, what: &str) -> anyhow::Result<()> {
-        let Some(exit) = self.child.try_wait().context("cannot watch a started process")? else {
+        let Some(exit) = self
+            .child
+            .try_wait()
+            .context("cannot watch a started process")?
+        else {
             return Ok(());
         };
         let said = super::record::log_since(&self.log, self.log_start);
@@ -368,14 +372,38 @@ fn detached(args: &[&std::ffi::OsStr], log: &Path) -> anyhow::Result<Started> {
 
 /// The shipped scenes, built in so `console --sim NAME` trains outside the repository too.
 const BUILT_IN_SCENES: &[(&str, &str)] = &[
-    ("concrete-car-park", include_str!("../../samples/scenes/concrete-car-park.toml")),
-    ("divided-highway", include_str!("../../samples/scenes/divided-highway.toml")),
-    ("gravel-track", include_str!("../../samples/scenes/gravel-track.toml")),
-    ("moore-park-tunnel", include_str!("../../samples/scenes/moore-park-tunnel.toml")),
-    ("pedestrian-bridge", include_str!("../../samples/scenes/pedestrian-bridge.toml")),
-    ("residential-loop", include_str!("../../samples/scenes/residential-loop.toml")),
-    ("steel-bridge", include_str!("../../samples/scenes/steel-bridge.toml")),
-    ("urban-street", include_str!("../../samples/scenes/urban-street.toml")),
+    (
+        "concrete-car-park",
+        include_str!("../../samples/scenes/concrete-car-park.toml"),
+    ),
+    (
+        "divided-highway",
+        include_str!("../../samples/scenes/divided-highway.toml"),
+    ),
+    (
+        "gravel-track",
+        include_str!("../../samples/scenes/gravel-track.toml"),
+    ),
+    (
+        "moore-park-tunnel",
+        include_str!("../../samples/scenes/moore-park-tunnel.toml"),
+    ),
+    (
+        "pedestrian-bridge",
+        include_str!("../../samples/scenes/pedestrian-bridge.toml"),
+    ),
+    (
+        "residential-loop",
+        include_str!("../../samples/scenes/residential-loop.toml"),
+    ),
+    (
+        "steel-bridge",
+        include_str!("../../samples/scenes/steel-bridge.toml"),
+    ),
+    (
+        "urban-street",
+        include_str!("../../samples/scenes/urban-street.toml"),
+    ),
 ];
 
 /// The scene file for `--sim SCENE`: a path, `samples/scenes/SCENE.toml` of a checkout, or a
@@ -394,7 +422,10 @@ fn scene_path(scene: &str, dir: &Path, stamp: &str) -> anyhow::Result<PathBuf> {
     }
     let Some((_, text)) = BUILT_IN_SCENES.iter().find(|(n, _)| *n == name) else {
         let names: Vec<&str> = BUILT_IN_SCENES.iter().map(|(n, _)| *n).collect();
-        bail!("no scene {scene}: give a scene file or one of {}", names.join(", "));
+        bail!(
+            "no scene {scene}: give a scene file or one of {}",
+            names.join(", ")
+        );
     };
     let out = dir.join(format!("{stamp}.scene.toml"));
     roadscan::output::write(&out, text.as_bytes(), false)?;
@@ -423,11 +454,7 @@ fn wait_until(
 }
 
 /// Starts the emulator (with `--sim`) and the recorder, detached; lines for the event log.
-fn start_processes(
-    args: &Args,
-    survey: &SurveyFile,
-    socket: &Path,
-) -> anyhow::Result<Vec<String>> {
+fn start_processes(args: &Args, survey: &SurveyFile, socket: &Path) -> anyhow::Result<Vec<String>> {
     std::fs::create_dir_all(&args.runs_dir)
         .with_context(|| format!("cannot create {}", args.runs_dir.display()))?;
     let stamp = utc_stamp();

@@ -88,7 +88,8 @@ fn decode_other(format: Format, file: &Path) -> anyhow::Result<ExitCode> {
             bytes.len(),
             match format {
                 Format::Nmea => "expected NMEA 0183 sentences: $…*hh lines",
-                Format::Ubx => "expected u-blox UBX frames: 0xB5 0x62, class, id, length, payload, checksum",
+                Format::Ubx =>
+                    "expected u-blox UBX frames: 0xB5 0x62, class, id, length, payload, checksum",
                 _ => "expected Xsens Xbus frames: 0xFA 0xFF, MID, length, MTData2, checksum",
             }
         );

@@ -10,8 +10,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use roadscan::control::{default_socket, ControlClient, Request};
+use roadscan::record::status::Status;
 use roadscan::record::{record, sim_state, RecordOptions};
 use roadscan::survey::SurveyFile;
+use serde::Deserialize as _;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -179,7 +181,10 @@ fn detach(args: &Args, verbose: u8) -> anyhow::Result<ExitCode> {
                     format!(":\n{said}")
                 }
             );
-            let code = exit.code().and_then(|c| u8::try_from(c).ok()).filter(|&c| c != 0);
+            let code = exit
+                .code()
+                .and_then(|c| u8::try_from(c).ok())
+                .filter(|&c| c != 0);
             return Ok(ExitCode::from(code.unwrap_or(super::EXIT_FAILURE)));
         }
         if let Some(v) = status_of(&socket, child.id()) {
@@ -215,32 +220,26 @@ fn detach(args: &Args, verbose: u8) -> anyhow::Result<ExitCode> {
 const READY_POLL: Duration = Duration::from_millis(200);
 
 /// The status of the recorder with process id `pid` on `socket`, if it answers.
-fn status_of(socket: &std::path::Path, pid: u32) -> Option<serde_json::Value> {
+fn status_of(socket: &std::path::Path, pid: u32) -> Option<Status> {
     let mut client = ControlClient::connect(socket).ok()?;
     let v = client.request(&Request::Status).ok()?;
-    let same = v.get("pid").and_then(serde_json::Value::as_u64) == Some(u64::from(pid));
-    same.then_some(v)
+    let status = Status::deserialize(&v).ok()?;
+    (status.pid == pid).then_some(status)
 }
 
 /// What a recorder's status still lacks to be recording: the run open and a first message
 /// from every sensor. `None` once ready.
-fn not_ready(status: &serde_json::Value) -> Option<String> {
-    use serde_json::Value;
-    if status.get("recording").and_then(Value::as_bool) != Some(true) {
+fn not_ready(status: &Status) -> Option<String> {
+    if !status.recording {
         return Some("the run to open".to_owned());
     }
     let silent: Vec<String> = status
-        .get("sensors")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .filter(|s| s.get("messages").and_then(Value::as_u64).unwrap_or(0) == 0)
-        .map(|s| {
-            let name = s.get("name").and_then(Value::as_str).unwrap_or("?");
-            match s.get("error").and_then(Value::as_str) {
-                Some(e) => format!("{name} ({e})"),
-                None => name.to_owned(),
-            }
+        .sensors
+        .iter()
+        .filter(|s| s.messages == 0)
+        .map(|s| match &s.error {
+            Some(e) => format!("{} ({e})", s.name),
+            None => s.name.clone(),
         })
         .collect();
     (!silent.is_empty()).then(|| format!("a first message from {}", silent.join(", ")))

@@ -47,6 +47,7 @@ pub const LEGEND: &[(&str, &str)] = &[
     ("▲", "a marking in the latest LMS111 scan"),
     ("| ^", "strip: painted line | other marking"),
     ("Markings", "offset m (+ left of centre), f fade"),
+    ("N s", "LMS settling: data valid in N s"),
     ("amber", "rate off the survey's rate_hz, lost"),
 ];
 

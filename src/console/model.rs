@@ -12,12 +12,12 @@ use crate::run::schema::SensorKind;
 /// Console log lines kept.
 pub const LOG_LINES: usize = 50;
 
+/// The live view the recorder sends with `subscribe` `live: true`.
+pub use crate::record::live::{LiveAlarm, LiveMarking, LiveScan, LiveView};
 /// The recorder's status, in the recorder's own types (no mirror to drift).
 pub use crate::record::status::{
     GpsStatus, ImuStatus, LinkState, OdometerStatus, SensorStatus, Status as RecorderStatus,
 };
-/// The live view the recorder sends with `subscribe` `live: true`.
-pub use crate::record::live::{LiveAlarm, LiveMarking, LiveScan, LiveView};
 
 impl RecorderStatus {
     /// Parses one status line of the control socket (docs/control-protocol.md).

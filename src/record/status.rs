@@ -84,9 +84,12 @@ pub struct SensorStatus {
     recent: VecDeque<Instant>,
     #[serde(skip)]
     last: Option<Instant>,
-    /// Time stamp of the last epoch counted in the rate (see [`Self::message_in_epoch`]).
+    /// Sensor time of the last stamped epoch counted in the rate, and whether any epoch was
+    /// counted yet (see [`Self::message_in_epoch`]).
     #[serde(skip)]
     last_epoch: Option<u64>,
+    #[serde(skip)]
+    epoch_seen: bool,
 }
 
 impl SensorStatus {
@@ -114,6 +117,7 @@ impl SensorStatus {
             recent: VecDeque::new(),
             last: None,
             last_epoch: None,
+            epoch_seen: false,
         }
     }
 
@@ -131,11 +135,13 @@ impl SensorStatus {
         self.error = None;
         self.last = Some(at);
         match epoch {
-            Epoch::Current if self.last_epoch.is_some() => return,
+            Epoch::Current if self.epoch_seen => return,
             Epoch::Stamped(t) if self.last_epoch == Some(t) => return,
             Epoch::Stamped(t) => self.last_epoch = Some(t),
-            Epoch::Own | Epoch::Current => {}
+            Epoch::Own => self.last_epoch = None,
+            Epoch::Current => {}
         }
+        self.epoch_seen = true;
         self.recent.push_back(at);
         while self
             .recent
@@ -441,6 +447,19 @@ mod tests {
         let hz = s.rate_hz.unwrap();
         assert!((hz - 5.0).abs() < 0.05, "{hz} Hz");
         assert_eq!(s.messages, 77);
+
+        // 50 counter lines per second, a UBX ESF-MEAS beside every fifth: 50 Hz.
+        let mut o = SensorStatus::new("odometer", SensorKind::Odometer, "x", Some(50.0));
+        for i in 0..101u64 {
+            o.message_in_epoch(t0 + Duration::from_millis(20 * i), 30, Epoch::Own);
+            if i % 5 == 0 {
+                let at = t0 + Duration::from_millis(20 * i + 1);
+                o.message_in_epoch(at, 40, Epoch::Current);
+            }
+        }
+        o.refresh(t0 + Duration::from_millis(2001));
+        let hz = o.rate_hz.unwrap();
+        assert!((hz - 50.0).abs() < 0.5, "{hz} Hz");
     }
 
     #[test]

@@ -118,11 +118,19 @@ fn clearance_csv_is_not_replaced_without_force_and_is_rounded_to_the_millimetre(
         .map(|l| l.split(',').map(str::to_owned).collect())
         .collect();
     assert!(!rows.is_empty(), "{text}");
-    for name in ["min_clearance_m", "chainage_m", "uncertainty_m", "offset_from_left_border_m"] {
+    for name in [
+        "min_clearance_m",
+        "chainage_m",
+        "uncertainty_m",
+        "offset_from_left_border_m",
+    ] {
         for r in &rows {
             let v = &r[col(name)];
             let decimals = v.split('.').nth(1).map_or(0, str::len);
-            assert!(decimals <= 3, "{name} = {v}: more digits than the scanners resolve");
+            assert!(
+                decimals <= 3,
+                "{name} = {v}: more digits than the scanners resolve"
+            );
         }
     }
 }
@@ -137,7 +145,10 @@ fn road_csv_tables_are_not_replaced_without_force() {
     assert_eq!(code, Some(4), "{err}");
     assert!(err.contains("road-lines.csv"), "{err}");
     assert_eq!(std::fs::read_to_string(&lines).unwrap(), "keep\n");
-    assert!(!tmp("road-lanes.csv").exists(), "nothing written before the refusal");
+    assert!(
+        !tmp("road-lanes.csv").exists(),
+        "nothing written before the refusal"
+    );
 }
 
 #[test]
@@ -147,10 +158,18 @@ fn clearance_required_exits_3_when_a_lane_is_below() {
     let above = format!("{:.2}", lowest + 0.5);
     let below = format!("{:.2}", lowest - 0.5);
     let (code, out, err) = workbench(&["clearance", s(run), "--required", &above]);
-    assert_eq!(code, Some(3), "required {above} m over a lowest {lowest} m: {out}{err}");
+    assert_eq!(
+        code,
+        Some(3),
+        "required {above} m over a lowest {lowest} m: {out}{err}"
+    );
     assert!(out.contains("FAIL"), "{out}");
     let (code, out, err) = workbench(&["clearance", s(run), "--required", &below]);
-    assert_eq!(code, Some(0), "required {below} m under a lowest {lowest} m: {out}{err}");
+    assert_eq!(
+        code,
+        Some(0),
+        "required {below} m under a lowest {lowest} m: {out}{err}"
+    );
 }
 
 /// The printed table is for a reader: heights in millimetres, one row per lane.
@@ -197,7 +216,10 @@ fn help_lists_only_verbs_that_work() {
         .filter_map(|l| l.split_whitespace().next())
         .collect();
     for planned in ["report", "batch", "view", "export", "vo"] {
-        assert!(!verbs.contains(&planned), "{planned} is not built: {verbs:?}");
+        assert!(
+            !verbs.contains(&planned),
+            "{planned} is not built: {verbs:?}"
+        );
     }
     for built in ["iri", "process", "clearance", "calibrate", "road"] {
         assert!(verbs.contains(&built), "{built}: {verbs:?}");

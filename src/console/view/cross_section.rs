@@ -24,7 +24,13 @@ pub const HALF_WIDTH_M: f64 = 8.0;
 pub const TOP_M: f64 = 6.5;
 
 /// Labels along the road (screen x, text): metres left (L) and right (R) of the centre line.
-const SCALE_ACROSS: [(f64, &str); 5] = [(-6.0, "6L"), (-3.0, "3L"), (0.0, "0"), (3.0, "3R"), (6.0, "6R")];
+const SCALE_ACROSS: [(f64, &str); 5] = [
+    (-6.0, "6L"),
+    (-3.0, "3L"),
+    (0.0, "0"),
+    (3.0, "3R"),
+    (6.0, "6R"),
+];
 /// Labels up the left edge (height above the road, text).
 const SCALE_UP: [(f64, &str); 3] = [(2.0, "2"), (4.0, "4"), (6.0, "6m")];
 

@@ -1,5 +1,6 @@
 //! LMS settings panel: model, scan frequency and angular resolution per scanner, the draft the
-//! keys are preparing, and the device's answer to the last change.
+//! keys are preparing, the seconds until a reconfigured scanner's data are valid (settling), and
+//! the device's answer to the last change (also in the event log).
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -21,32 +22,30 @@ impl Widget for LmsSettings<'_> {
             for (i, s) in st.scanners().enumerate() {
                 let sel = i == m.selected_scanner;
                 let lms = s.lms.unwrap_or_default();
-                lines.push(Line::from(vec![
+                // One row per scanner, so both fit at 80×24 (29 columns inside): the draft
+                // replaces the selected scanner's settings; the settling time follows them.
+                let mut row = vec![
                     Span::styled(if sel { "▶" } else { " " }, t.title),
                     Span::styled(format!("{:<7}", s.kind.name().to_uppercase()), t.label),
-                    Span::styled(
+                ];
+                match m.draft.filter(|_| sel) {
+                    Some(d) => row.push(Span::styled(
+                        format!("→ {} Hz {}° Enter", d.frequency_hz, d.resolution_deg),
+                        t.warn,
+                    )),
+                    None => row.push(Span::styled(
                         format!(
                             "{:>4} Hz {:>6}°",
                             opt(lms.frequency_hz, 0),
                             opt(lms.resolution_deg, 4)
                         ),
                         t.value,
-                    ),
-                ]));
+                    )),
+                }
                 if let Some(left) = m.settling_s(&s.name) {
-                    lines.push(Line::styled(
-                        format!(" settling: data valid in {left:.0} s"),
-                        t.warn,
-                    ));
+                    row.push(Span::styled(format!(" {left:.0} s"), t.warn));
                 }
-                if sel {
-                    if let Some(d) = m.draft {
-                        lines.push(Line::styled(
-                            format!(" → {} Hz {}° Enter", d.frequency_hz, d.resolution_deg),
-                            t.warn,
-                        ));
-                    }
-                }
+                lines.push(Line::from(row));
             }
         }
         match &m.settings_answer {

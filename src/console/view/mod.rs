@@ -64,7 +64,7 @@ impl Widget for &Model {
             Layout::horizontal([Constraint::Min(48), Constraint::Length(31)]).areas(middle);
         cross_section::CrossSection(self).render(section_area, buf);
         let [settings_area, spacing_area] =
-            Layout::vertical([Constraint::Fill(1), Constraint::Length(4)]).areas(right);
+            Layout::vertical([Constraint::Fill(1), Constraint::Length(3)]).areas(right);
         lms_settings::LmsSettings(self).render(settings_area, buf);
         spacing::Spacing(self).render(spacing_area, buf);
         remission::Remission(self).render(strip, buf);

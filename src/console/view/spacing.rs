@@ -27,7 +27,13 @@ impl Widget for Spacing<'_> {
         let mut lines = Vec::new();
         if let Some(st) = &m.status {
             let kmh = st.speed_mps().map(|v| v * 3.6);
-            for s in st.scanners() {
+            // The LMS400's spacing is the one with a limit [thesis §3.7]; the LMS111's only
+            // without an LMS400 (one row: the panel fits 80×24).
+            let lms400 = st.scanners().any(|s| s.kind == SensorKind::Lms400);
+            for s in st
+                .scanners()
+                .filter(|s| !lms400 || s.kind == SensorKind::Lms400)
+            {
                 let f = s.lms.and_then(|l| l.frequency_hz).or(s.rate_hz);
                 let gap = kmh.zip(f).and_then(|(v, f)| gap_mm(v, f));
                 let (text, style) = match gap {

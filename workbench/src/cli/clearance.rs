@@ -47,7 +47,10 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         anyhow::bail!("--required must be a height in metres (0…20)");
     }
     // Refused before the run is read, not after minutes of work.
-    output::ensure_free(args.csv.iter().chain(&args.parquet).map(PathBuf::as_path), args.force)?;
+    output::ensure_free(
+        args.csv.iter().chain(&args.parquet).map(PathBuf::as_path),
+        args.force,
+    )?;
     let survey = args.input.survey()?;
     let result = clearance(&survey, args.required);
     let mut df = table::clearance_frame(&result)?;

@@ -98,7 +98,7 @@ fn clashes(run: &Path, files: &[PathBuf]) -> Vec<PathBuf> {
 }
 
 fn bad_input(err: anyhow::Error) -> ExitCode {
-    eprintln!("error: {err:#}");
+    eprintln!("error: {}", roadscan::output::error_text(&err));
     ExitCode::from(EXIT_BAD_INPUT)
 }
 
@@ -138,7 +138,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     );
     let total_s = started.elapsed().as_secs_f64();
     if let Err(e) = write_outputs(&args, &dir, &structures, &inv) {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", roadscan::output::error_text(&e));
         return Ok(ExitCode::from(EXIT_OUTPUT));
     }
     let failed = failing_lanes(&structures);

@@ -4,10 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use super::run_args::RunArgs;
+use roadscan::output;
 use roadscan_workbench::inventory::{inventory_with, InventoryConfig};
 use roadscan_workbench::reduce::Needs;
 use roadscan_workbench::survey::CollectOptions;
-use roadscan::output;
 use roadscan_workbench::{table, text_table};
 
 #[derive(Debug, clap::Args)]
