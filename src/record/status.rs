@@ -193,7 +193,7 @@ pub struct GpsStatus {
     pub speed_mps: Option<f64>,
 }
 
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(default)]
 pub struct OdometerStatus {
     pub ticks: Option<u32>,
@@ -203,6 +203,15 @@ pub struct OdometerStatus {
     pub speed_mps: Option<f64>,
     #[serde(skip)]
     counter: Option<LiveCounter>,
+}
+
+/// Equal when what is shown is equal (the live counter's state is the recorder's own).
+impl PartialEq for OdometerStatus {
+    fn eq(&self, other: &Self) -> bool {
+        self.ticks == other.ticks
+            && self.distance_m == other.distance_m
+            && self.speed_mps == other.speed_mps
+    }
 }
 
 /// The live chainage of the odometer, and its reading before (for the speed).
@@ -395,12 +404,16 @@ mod tests {
         gps.state = LinkState::Error;
         gps.error = Some("cannot open /dev/ttyUSB0".into());
         let mut nav = NavStatus::default();
-        nav.nmea(
-            b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n",
-            None,
-        );
-        nav.odometer_ticks(1000, 100, Some(50.0));
-        nav.odometer_ticks(1100, 150, Some(50.0));
+        nav.nmea(b"$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n");
+        for (at_ns, time_ms, count) in [(0, 1000, 100), (100_000_000, 1100, 150)] {
+            let r = OdometerReading {
+                source: crate::sensors::odo::reading::OdometerSource::CounterLine,
+                count,
+                sensor_time_ms: time_ms,
+                direction: None,
+            };
+            nav.odometer.reading(at_ns, r, Some(50.0));
+        }
         let mut st = Status {
             recording: true,
             run: Some("/runs/a.mcap".into()),

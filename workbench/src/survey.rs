@@ -439,7 +439,10 @@ mod tests {
     fn a_break_lies_between_the_times_either_side_of_it() {
         use roadscan::sensors::odo::chainage::Step;
         let survey = Survey {
-            calibration: Calibration::default(),
+            calibration: Calibration::new(
+                roadscan::monitor::cartesian::mounting_from_roll(0.3, 2.3, 98.0),
+                50.0,
+            ),
             sections: Vec::new(),
             lms400: Vec::new(),
             odometer: Vec::new(),

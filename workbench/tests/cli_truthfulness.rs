@@ -45,7 +45,7 @@ fn bridge() -> &'static (PathBuf, Value) {
         let truth = serde_json::to_value(world.truth()).unwrap();
         let run = tmp("bridge.mcap");
         let _ = std::fs::remove_file(&run);
-        roadscan::run::emulated::write_world(world, &run, &scene_path).unwrap();
+        roadscan::sim::run_file::write_world(world, &run, &scene_path).unwrap();
         (run, truth)
     })
 }
