@@ -360,4 +360,71 @@ mod tests {
         );
         assert!(seen.len() >= 60, "{}", seen.len());
     }
+
+    /// The `run_reader` fuzz target's invariants (fuzz/fuzz_targets/run_reader.rs) over
+    /// seeded mutations of the other writer's runs: overwritten, inserted and deleted bytes,
+    /// cuts and splices. Where libFuzzer is not available this is the bounded stand-in.
+    #[test]
+    fn fuzz_target_invariants_hold_on_seeded_mutations() {
+        const INPUTS: usize = 4000;
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut read_some = 0;
+        for i in 0..INPUTS {
+            let seed = if i % 2 == 0 {
+                PYTHON_ZSTD
+            } else {
+                PYTHON_PLAIN
+            };
+            let mut d = seed.to_vec();
+            for _ in 0..1 + next() % 6 {
+                let k = (next() % d.len().max(1) as u64) as usize;
+                match next() % 5 {
+                    0 => d[k] = next() as u8,
+                    1 => d[k] ^= 1 << (next() % 8),
+                    2 => d.insert(k, next() as u8),
+                    3 => {
+                        d.remove(k);
+                    }
+                    _ => {
+                        let n = (next() % 600) as usize;
+                        let from = (next() % seed.len() as u64) as usize;
+                        let piece = &seed[from..(from + n).min(seed.len())];
+                        d.splice(k..k, piece.iter().copied());
+                    }
+                }
+                if d.is_empty() {
+                    d.push(0);
+                }
+            }
+            if next() % 8 == 0 {
+                d.truncate((next() % d.len() as u64) as usize);
+            }
+            let mut visited = 0u64;
+            let Ok(outcome) = read_from(Path::new("m.mcap"), Cursor::new(&d), |item| {
+                if let RunItem::Message { .. } = item {
+                    visited += 1;
+                }
+            }) else {
+                continue;
+            };
+            read_some += usize::from(visited > 0);
+            assert_eq!(outcome.messages, visited, "input {i}");
+            let mut end = 0u64;
+            for s in &outcome.skipped {
+                assert!(s.offset >= end, "input {i}: regions overlap: {outcome:?}");
+                end = s.offset + s.bytes;
+                assert!(end <= d.len() as u64, "input {i}: region past the end");
+            }
+        }
+        assert!(
+            read_some > INPUTS / 2,
+            "{read_some} of {INPUTS} mutations read anything"
+        );
+    }
 }
