@@ -4,7 +4,8 @@
 //! $PRSODO,<time_ms>,<ticks>,<direction>*hh<CR><LF>
 //!         0         1       2
 //! time_ms    u64  odometer's own clock, milliseconds since its power-up
-//! ticks      u32  cumulative wheel-tick count since power-up, wraps at 2^32
+//! ticks      u32  cumulative wheel-tick count since power-up, wraps at 2^32 (to distance:
+//!                 `super::chainage`, which tells a wrap from a reset)
 //! direction  F forward, B backward, empty when the encoder cannot tell
 //! hh         NMEA XOR checksum of everything between `$` and `*`
 //! ```
@@ -113,11 +114,6 @@ pub fn encode(line: &CounterLine) -> String {
     format!("${body}*{:02X}\r\n", checksum(body.as_bytes()))
 }
 
-/// Ticks travelled from `earlier` to `later`, across a 2^32 wrap.
-pub fn ticks_between(earlier: u32, later: u32) -> u32 {
-    later.wrapping_sub(earlier)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,7 +139,7 @@ mod tests {
     }
 
     #[test]
-    fn bad_fields_and_wrap() {
+    fn bad_fields() {
         let f = |a: &[&str]| parse_fields(&a.iter().map(|s| s.to_string()).collect::<Vec<_>>());
         assert!(matches!(
             f(&["1", "2"]),
@@ -162,6 +158,5 @@ mod tests {
             Err(CounterLineError::BadField { index: 2, .. })
         ));
         assert_eq!(f(&["1", "2", ""]).unwrap().direction, None);
-        assert_eq!(ticks_between(u32::MAX - 1, 3), 5);
     }
 }
