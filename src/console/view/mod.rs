@@ -30,17 +30,20 @@ pub fn panel<'a>(model: &Model, title: &'a str) -> Block<'a> {
 
 impl Widget for &Model {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let banner_h = u16::from(banner::visible(self));
         let note_h = u16::from(self.note.is_some());
-        let [top, banner_area, body, note_area] = Layout::vertical([
+        let [top, body, note_area] = Layout::vertical([
             Constraint::Length(1),
-            Constraint::Length(banner_h),
             Constraint::Min(0),
             Constraint::Length(note_h),
         ])
         .areas(area);
-        title_bar(self, top, buf);
-        banner::Banner(self).render(banner_area, buf);
+        // The alarm banner takes the title bar's row while it shows, so no panel shrinks and
+        // both scanners' settings rows still fit at 80×24.
+        if banner::visible(self) {
+            banner::Banner(self).render(top, buf);
+        } else {
+            title_bar(self, top, buf);
+        }
         if self.note.is_some() {
             Paragraph::new(Line::from(vec![
                 Span::styled("note> ", self.theme.title),
