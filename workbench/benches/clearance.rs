@@ -115,8 +115,8 @@ fn fnv1a(text: &str) -> u64 {
     })
 }
 
-/// The cached run (generated on first use).
-fn long_run() -> PathBuf {
+/// The cached run (generated on first use), and whether it was generated now.
+fn long_run() -> (PathBuf, bool) {
     let text = long_scene();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/roadscan-bench");
     std::fs::create_dir_all(&dir).expect("bench directory");
@@ -124,7 +124,7 @@ fn long_run() -> PathBuf {
     let id = fnv1a(&format!("{text}{:?}", SimSettings::default()));
     let run = dir.join(format!("ten-minutes-{id:016x}.mcap"));
     if run.exists() {
-        return run;
+        return (run, false);
     }
     let scene_path = dir.join(format!("ten-minutes-{id:016x}.toml"));
     std::fs::write(&scene_path, &text).expect("scene file");
@@ -135,7 +135,7 @@ fn long_run() -> PathBuf {
     eprintln!("generating {} (once)…", run.display());
     roadscan::run::emulated::write_world(world, &partial, &scene_path).expect("write run");
     std::fs::rename(&partial, &run).expect("cache run");
-    run
+    (run, true)
 }
 
 fn read(run: &Path, needs: Needs) -> Survey {
@@ -172,7 +172,7 @@ fn peak_resident_mb() -> Option<f64> {
 }
 
 fn bench(c: &mut Criterion) {
-    let run = long_run();
+    let (run, generated) = long_run();
     let survey = read(&run, Needs::default());
     let duration_s = survey.duration_s;
     eprintln!(
@@ -185,7 +185,12 @@ fn bench(c: &mut Criterion) {
     let (structures, lines) = process(&run);
     eprintln!(
         "process: {structures} structures, {lines} lines; peak resident {} (budget 200 MB)",
-        peak_resident_mb().map_or("unknown".into(), |mb| format!("{mb:.0} MB"))
+        match peak_resident_mb() {
+            // The emulator's memory would count: the figure holds from the next run on.
+            _ if generated => "not measured (the run was generated in this process)".into(),
+            Some(mb) => format!("{mb:.0} MB"),
+            None => "unknown".into(),
+        }
     );
     let mut g = c.benchmark_group("ten_minute_run");
     g.sample_size(10);
