@@ -445,36 +445,37 @@ fn structure_clearance(
         .filter_map(|s| s.chainage_m)
         .fold(f64::MAX, f64::min);
     let entrance = st.from_m.min(first400);
+    // The structure's overhead echoes above the road, once for all its lanes.
+    let owned111: Vec<(f64, Vec<OverheadPoint>)> = st
+        .sections(&survey.sections)
+        .iter()
+        .filter_map(|s| {
+            let c = s.chainage_m?;
+            Some((c, above_road(&s.overhead, roads.at(c))))
+        })
+        .collect();
+    let owned400: Vec<(f64, Vec<OverheadPoint>)> = survey
+        .lms400
+        .iter()
+        .filter(|s| in_structure(s.chainage_m))
+        .filter_map(|s| {
+            let c = s.chainage_m?;
+            Some((c, above_road(&s.overhead, roads.at(c))))
+        })
+        .collect();
+    let scans111: Vec<(f64, &[OverheadPoint])> =
+        owned111.iter().map(|(c, p)| (*c, p.as_slice())).collect();
+    let scans400: Vec<(f64, &[OverheadPoint])> =
+        owned400.iter().map(|(c, p)| (*c, p.as_slice())).collect();
+    let mut cover = (f64::MAX, f64::MIN);
+    for p in scans400.iter().flat_map(|(_, pts)| pts.iter()) {
+        cover = (cover.0.min(f64::from(p.y_m)), cover.1.max(f64::from(p.y_m)));
+    }
     let lanes = lay
         .lanes
         .iter()
         .enumerate()
         .map(|(i, &(left, right))| {
-            let owned111: Vec<(f64, Vec<OverheadPoint>)> = st
-                .sections(&survey.sections)
-                .iter()
-                .filter_map(|s| {
-                    let c = s.chainage_m?;
-                    Some((c, above_road(&s.overhead, roads.at(c))))
-                })
-                .collect();
-            let owned400: Vec<(f64, Vec<OverheadPoint>)> = survey
-                .lms400
-                .iter()
-                .filter(|s| in_structure(s.chainage_m))
-                .filter_map(|s| {
-                    let c = s.chainage_m?;
-                    Some((c, above_road(&s.overhead, roads.at(c))))
-                })
-                .collect();
-            let scans111: Vec<(f64, &[OverheadPoint])> =
-                owned111.iter().map(|(c, p)| (*c, p.as_slice())).collect();
-            let scans400: Vec<(f64, &[OverheadPoint])> =
-                owned400.iter().map(|(c, p)| (*c, p.as_slice())).collect();
-            let mut cover = (f64::MAX, f64::MIN);
-            for p in scans400.iter().flat_map(|(_, pts)| pts.iter()) {
-                cover = (cover.0.min(f64::from(p.y_m)), cover.1.max(f64::from(p.y_m)));
-            }
             // The LMS400's window means are already precise (3 mm σ, 1 cm spacing); the
             // LMS111's need the second stage.
             let best111 = lane_minimum(&scans111, right, left, sigma111, TIE_LMS111_M, true);
