@@ -4,9 +4,6 @@
 
 mod record_support;
 
-use std::process::{Command, Stdio};
-use std::time::Duration;
-
 use record_support::*;
 
 #[test]
@@ -17,24 +14,7 @@ fn recorder_takes_every_sensor_from_the_live_emulator() {
         "{}/samples/scenes/urban-street.toml",
         env!("CARGO_MANIFEST_DIR")
     );
-    let sim = Command::new(BIN)
-        .args([
-            "sim",
-            "--scene",
-            &scene,
-            "--lms111",
-            "127.0.0.1:0",
-            "--lms400",
-            "127.0.0.1:0",
-            "--state",
-        ])
-        .arg(&state)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _sim = Sim(sim);
-    wait_for(&state, Duration::from_secs(10));
+    let _sim = Sim::scene(std::path::Path::new(&scene), &state);
     let survey = dir.join("survey.toml");
     let serial = |name: &str, protocol: &str, hz: f64| {
         format!("[[serial]]\nname = \"{name}\"\nkind = \"{name}\"\nprotocol = \"{protocol}\"\ndevice = \"sim\"\nrate_hz = {hz}\n\n")

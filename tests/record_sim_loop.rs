@@ -9,7 +9,7 @@
 mod record_support;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use record_support::*;
@@ -104,23 +104,7 @@ fn a_run_across_the_emulator_loop_keeps_a_physical_chainage_with_a_reset_event()
     let scene = dir.join("loop.toml");
     std::fs::write(&scene, SCENE).unwrap();
     let state = dir.join("sim.json");
-    let sim = Command::new(BIN)
-        .args(["sim", "--scene"])
-        .arg(&scene)
-        .args([
-            "--lms111",
-            "127.0.0.1:0",
-            "--lms400",
-            "127.0.0.1:0",
-            "--state",
-        ])
-        .arg(&state)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let _sim = Sim(sim);
-    wait_for(&state, Duration::from_secs(10));
+    let _sim = Sim::scene(&scene, &state);
     let sim_state: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&state).unwrap()).unwrap();
     let lap_s = sim_state["route_duration_s"].as_f64().unwrap();

@@ -46,6 +46,30 @@ impl Sim {
         assert!(line.contains("listening"), "emulator said {line:?}");
         Sim(child)
     }
+
+    /// `roadscan sim --scene SCENE` on free loopback ports, its addresses and pseudo-terminals
+    /// in the state file `state`, waiting until that file is written.
+    pub fn scene(scene: &Path, state: &Path) -> Sim {
+        let child = Command::new(BIN)
+            .arg("sim")
+            .arg("--scene")
+            .arg(scene)
+            .args([
+                "--lms111",
+                "127.0.0.1:0",
+                "--lms400",
+                "127.0.0.1:0",
+                "--state",
+            ])
+            .arg(state)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let sim = Sim(child);
+        wait_for(state, Duration::from_secs(10));
+        sim
+    }
 }
 
 impl Drop for Sim {
