@@ -161,9 +161,14 @@ impl RangeBias {
 
     /// The bias at `device_deg`, m; `None` outside the covered span and in its gaps.
     pub fn bias_m(&self, device_deg: f64) -> Option<f64> {
-        let (a, b) = (self.angles_deg(), self.bias_table_mm());
         let x = device_deg as f32;
-        let k = a.partition_point(|&v| v < x);
+        self.bias_at(self.angles_deg().partition_point(|&v| v < x), x)
+    }
+
+    /// The bias at `x` degrees, m, given `k`, the first table index whose angle is not below
+    /// `x` (`partition_point`).
+    fn bias_at(&self, k: usize, x: f32) -> Option<f64> {
+        let (a, b) = (self.angles_deg(), self.bias_table_mm());
         let mm = match (
             k.checked_sub(1).and_then(|j| a.get(j).zip(b.get(j))),
             a.get(k).zip(b.get(k)),
@@ -190,11 +195,25 @@ impl RangeBias {
                 continue;
             }
             let (start, step) = (ch.start_angle_deg(), ch.angular_step_deg());
+            let angles = self.angles_deg();
+            // The beams' angles rise with the index: the table position moves forward with
+            // them instead of being searched for every beam (the same index as `bias_m`).
+            let mut k = 0;
+            let mut last = f32::NEG_INFINITY;
             for (i, v) in ch.values.iter_mut().enumerate() {
                 if *v == 0 {
                     continue;
                 }
-                if let Some(b) = self.bias_m(start + i as f64 * step) {
+                let x = (start + i as f64 * step) as f32;
+                if x >= last {
+                    while angles.get(k).is_some_and(|&a| a < x) {
+                        k += 1;
+                    }
+                } else {
+                    k = angles.partition_point(|&a| a < x);
+                }
+                last = x;
+                if let Some(b) = self.bias_at(k, x) {
                     let raw = f64::from(*v) - b * 1000.0 / per_mm;
                     *v = raw.round().clamp(1.0, f64::from(u16::MAX)) as u16;
                 }
@@ -316,6 +335,51 @@ mod tests {
             scan.channels_16bit[0].values,
             vec![3000, 1990, 0, 3010, 3005, 3000, 3000]
         );
+    }
+
+    #[test]
+    fn a_scan_is_corrected_beam_by_beam_as_bias_m_says() {
+        use roadscan::monitor::ground::SplitMix64;
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..200 {
+            // Random tables: uneven angles, some gaps wider than MAX_GAP_DEG.
+            let n = 1 + rng.below(40) as usize;
+            let mut a = -50.0 + rng.below(100) as f64;
+            let (mut angles, mut bias) = (Vec::new(), Vec::new());
+            for _ in 0..n {
+                angles.push(a);
+                bias.push(rng.below(2000) as f64 / 100.0 - 10.0);
+                a += 0.25 + rng.below(700) as f64 / 100.0;
+            }
+            let t = RangeBias::new(&angles, &bias).unwrap();
+            let mut scan = ScanData {
+                channels_16bit: vec![Channel {
+                    name: *b"DIST1",
+                    scale_factor: [1.0, 2.0, 0.5][rng.below(3) as usize],
+                    scale_offset: 0.0,
+                    start_angle_1e4deg: -450_000 + rng.below(100_000) as i32,
+                    angular_step_1e4deg: [2_500u16, 5_000, 3_333][rng.below(3) as usize],
+                    values: (0..600).map(|_| rng.below(20_000) as u16).collect(),
+                }],
+                ..ScanData::default()
+            };
+            let ch = &scan.channels_16bit[0];
+            let want: Vec<u16> = (0..ch.values.len())
+                .map(|i| {
+                    let v = ch.values[i];
+                    match t.bias_m(ch.angle_deg(i)) {
+                        Some(b) if v != 0 => {
+                            (f64::from(v) - b * 1000.0 / f64::from(ch.scale_factor))
+                                .round()
+                                .clamp(1.0, f64::from(u16::MAX)) as u16
+                        }
+                        _ => v,
+                    }
+                })
+                .collect();
+            t.apply(&mut scan);
+            assert_eq!(scan.channels_16bit[0].values, want);
+        }
     }
 
     #[test]
