@@ -343,7 +343,7 @@ mod tests {
         let mut rng = SplitMix64::new(7);
         for _ in 0..200 {
             // Random tables: uneven angles, some gaps wider than MAX_GAP_DEG.
-            let n = 1 + rng.below(40) as usize;
+            let n = 1 + rng.below(40);
             let mut a = -50.0 + rng.below(100) as f64;
             let (mut angles, mut bias) = (Vec::new(), Vec::new());
             for _ in 0..n {
@@ -355,10 +355,10 @@ mod tests {
             let mut scan = ScanData {
                 channels_16bit: vec![Channel {
                     name: *b"DIST1",
-                    scale_factor: [1.0, 2.0, 0.5][rng.below(3) as usize],
+                    scale_factor: [1.0, 2.0, 0.5][rng.below(3)],
                     scale_offset: 0.0,
                     start_angle_1e4deg: -450_000 + rng.below(100_000) as i32,
-                    angular_step_1e4deg: [2_500u16, 5_000, 3_333][rng.below(3) as usize],
+                    angular_step_1e4deg: [2_500u16, 5_000, 3_333][rng.below(3)],
                     values: (0..600).map(|_| rng.below(20_000) as u16).collect(),
                 }],
                 ..ScanData::default()
