@@ -46,16 +46,20 @@ pub struct Args {
     pub ready_timeout: f64,
 }
 
+/// The control socket: `--socket`, else the survey's `[run] socket`, else the default path.
+fn control_socket(args: &Args, survey: &SurveyFile) -> PathBuf {
+    args.socket
+        .clone()
+        .or_else(|| survey.survey.run.socket.clone())
+        .unwrap_or_else(default_socket)
+}
+
 pub fn run(args: Args, verbose: u8) -> anyhow::Result<ExitCode> {
     if args.detach {
         return detach(&args, verbose);
     }
     let survey = SurveyFile::load(&args.config)?;
-    let socket = args
-        .socket
-        .clone()
-        .or_else(|| survey.survey.run.socket.clone())
-        .unwrap_or_else(default_socket);
+    let socket = control_socket(&args, &survey);
     let sim_state = args
         .sim_state
         .clone()
@@ -120,11 +124,7 @@ fn detach(args: &Args, verbose: u8) -> anyhow::Result<ExitCode> {
         args.ready_timeout
     );
     let survey = SurveyFile::load(&args.config)?;
-    let socket = args
-        .socket
-        .clone()
-        .or_else(|| survey.survey.run.socket.clone())
-        .unwrap_or_else(default_socket);
+    let socket = control_socket(args, &survey);
     let exe = std::env::current_exe().context("cannot find the roadscan binary")?;
     let log_path = args.out.with_extension("log");
     let log = std::fs::OpenOptions::new()
