@@ -29,7 +29,7 @@ fn lms_model(kind: SensorKind) -> Option<LmsModel> {
     match kind {
         SensorKind::Lms111 => Some(LmsModel::Lms111),
         SensorKind::Lms400 => Some(LmsModel::Lms400),
-        SensorKind::Gps | SensorKind::Imu | SensorKind::Odometer => None,
+        SensorKind::Gps | SensorKind::Imu | SensorKind::Odometer | SensorKind::Camera => None,
     }
 }
 

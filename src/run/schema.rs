@@ -7,6 +7,7 @@
 //! | topic | encoding | one message is | log time | publish time |
 //! |---|---|---|---|---|
 //! | `/<sensor>` e.g. `/lms111`, `/gps` | the sensor's [`Protocol::encoding`] | one telegram/sentence/frame, bytes as received (NMEA with its CR LF) | host receive time, UTC ns | sensor's own time (ns) where it has one, else the log time |
+//! | `/<sensor>` of a camera, e.g. `/camera` | `jpeg` | one frame, a whole JPEG image as received | host receive time | the camera's exposure time stamp (UTC ns) where it sends one, else the log time |
 //! | `/<sensor>/unframed` | `octets` | bytes between frames (junk, bad checksums), as received | host receive time | = log time |
 //! | `/events` | `json` | one [`Event`] | host time | = log time |
 //! | `/timesync` | `json` | one clock estimate (see `timesync`) | host time | = log time |
@@ -63,6 +64,8 @@ pub enum SensorKind {
     Gps,
     Imu,
     Odometer,
+    /// A camera whose frames are JPEG images (MJPEG over HTTP, V4L2 MJPG).
+    Camera,
 }
 
 impl SensorKind {
@@ -73,6 +76,7 @@ impl SensorKind {
             SensorKind::Gps => "gps",
             SensorKind::Imu => "imu",
             SensorKind::Odometer => "odometer",
+            SensorKind::Camera => "camera",
         }
     }
 
@@ -83,6 +87,7 @@ impl SensorKind {
             SensorKind::Gps,
             SensorKind::Imu,
             SensorKind::Odometer,
+            SensorKind::Camera,
         ]
         .into_iter()
         .find(|k| k.name() == name)
@@ -105,6 +110,10 @@ pub enum Protocol {
     Ubx,
     /// The plain odometer counter line `$PRSODO,…*hh` (NMEA framing).
     CounterLine,
+    /// One complete JPEG image a message, SOI (FF D8) to EOI (FF D9), bytes as received
+    /// (ITU-T T.81 Annex B); MJPEG frames may omit the Huffman tables (RFC 2435 §3.1.9 /
+    /// the USB video class MJPEG payload), readers fill in the standard ones.
+    Jpeg,
 }
 
 impl Protocol {
@@ -117,6 +126,7 @@ impl Protocol {
             Protocol::Mtdata2 => "xsens-xbus",
             Protocol::Ubx => "ublox-ubx",
             Protocol::CounterLine => "roadscan-counter-line",
+            Protocol::Jpeg => "jpeg",
         }
     }
 
@@ -128,6 +138,7 @@ impl Protocol {
             Protocol::Mtdata2,
             Protocol::Ubx,
             Protocol::CounterLine,
+            Protocol::Jpeg,
         ]
         .into_iter()
         .find(|p| p.encoding() == encoding)
@@ -141,6 +152,7 @@ impl Protocol {
             Protocol::Mtdata2 => "mtdata2",
             Protocol::Ubx => "ubx",
             Protocol::CounterLine => "counter-line",
+            Protocol::Jpeg => "jpeg",
         }
     }
 }
