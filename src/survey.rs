@@ -306,6 +306,59 @@ impl SerialSensor {
     }
 }
 
+/// A camera, one `[[camera]]` each: its frames recorded as JPEG on `/<name>`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSensor {
+    pub name: String,
+    /// `http://host[:port]/path` of an MJPEG stream (`multipart/x-mixed-replace`), or
+    /// `"sim"`: the emulator's camera from its state file.
+    #[serde(default)]
+    pub url: Option<String>,
+    /// A V4L2 device (`/dev/video0`): not supported by this build (refused with why).
+    #[serde(default)]
+    pub device: Option<String>,
+    /// The frame rate the camera is set to (status, and frames lost from gaps in its time
+    /// stamps).
+    #[serde(default)]
+    pub rate_hz: Option<f64>,
+}
+
+impl CameraSensor {
+    /// Where the frames come from, as the run's channel metadata names it.
+    pub fn source(&self) -> &str {
+        self.url.as_deref().or(self.device.as_deref()).unwrap_or("")
+    }
+
+    pub fn from_sim(&self) -> bool {
+        self.url.as_deref() == Some(SIM_DEVICE)
+    }
+
+    /// Why the entry cannot be recorded from (checked when the survey is read).
+    fn check(&self) -> Result<(), String> {
+        match (&self.url, &self.device) {
+            (Some(_), Some(_)) => Err("give url or device, not both".into()),
+            (None, None) => {
+                Err("give url = \"http://host:port/path\" (MJPEG over HTTP) or \"sim\"".into())
+            }
+            (None, Some(d)) => Err(format!(
+                "device = {d:?}: V4L2 capture is not in this build; serve the camera as MJPEG \
+                 over HTTP (e.g. mjpg-streamer) and give its url"
+            )),
+            (Some(u), None) if u == SIM_DEVICE => Ok(()),
+            (Some(u), None) => crate::sensors::camera::CameraUrl::parse(u)
+                .map(|_| ())
+                .map_err(|e| e.to_string()),
+        }?;
+        match self.rate_hz {
+            Some(hz) if !(hz.is_finite() && hz > 0.0) => {
+                Err(format!("rate_hz = {hz}: expected a positive frame rate"))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// 115 200 Bd: what u-blox, Xsens and the emulator use by default.
 fn default_baud() -> u32 {
     115_200
@@ -330,6 +383,8 @@ pub struct Survey {
     pub lms: Vec<LmsSensor>,
     #[serde(default)]
     pub serial: Vec<SerialSensor>,
+    #[serde(default)]
+    pub camera: Vec<CameraSensor>,
     /// Mounting, lever arms, odometer scale, range bias per sensor name, as written; typed by
     /// [`Survey::calibration`] (`crate::calibration`).
     #[serde(default)]
@@ -353,7 +408,7 @@ pub struct MonitorSection {
 }
 
 impl Survey {
-    /// What each named sensor of the `[[lms]]` and `[[serial]]` lists is.
+    /// What each named sensor of the `[[lms]]`, `[[serial]]` and `[[camera]]` lists is.
     pub fn sensor_roles(&self) -> BTreeMap<String, SensorRole> {
         let lms = self
             .lms
@@ -371,7 +426,11 @@ impl Survey {
             };
             (s.name.clone(), role)
         });
-        lms.chain(serial).collect()
+        let cameras = self
+            .camera
+            .iter()
+            .map(|c| (c.name.clone(), SensorRole::Camera));
+        lms.chain(serial).chain(cameras).collect()
     }
 
     /// The `[calibration]` typed: every `[[lms]]` scanner listed with its model (and its
@@ -452,7 +511,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Survey, SurveyError> {
         .lms
         .iter()
         .map(|l| l.name.as_str())
-        .chain(survey.serial.iter().map(|s| s.name.as_str()));
+        .chain(survey.serial.iter().map(|s| s.name.as_str()))
+        .chain(survey.camera.iter().map(|c| c.name.as_str()));
     for name in all {
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
             return Err(invalid(name, "names are letters, digits and _".into()));
@@ -487,6 +547,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Survey, SurveyError> {
                 ),
             ));
         }
+    }
+    for c in &survey.camera {
+        c.check().map_err(|m| invalid(&c.name, m))?;
     }
     Ok(survey)
 }
@@ -534,6 +597,37 @@ mod tests {
         assert!(e.to_string().contains("[run] vehicle_lane 3"), "{e}");
         let e = parse("[run]\nvehicle_lane = 0", p).unwrap_err();
         assert!(e.to_string().contains("vehicle_lane: expected 1"), "{e}");
+    }
+
+    #[test]
+    fn cameras_are_named_with_their_stream_and_calibration() {
+        let text = "[[camera]]\nname = 'front'\nurl = 'http://10.0.0.9:8080/?action=stream'\nrate_hz = 10\n\
+                    [calibration.front]\nwidth_px = 800\nheight_px = 600\nfx_px = 700.0\n\
+                    x_m = 1.5\nz_m = 2.4\npitch_deg = 10";
+        let f = SurveyFile::from_text("s.toml".into(), text.into()).unwrap();
+        let c = &f.survey.camera[0];
+        assert_eq!(
+            (c.source(), c.rate_hz),
+            ("http://10.0.0.9:8080/?action=stream", Some(10.0))
+        );
+        let cal = &f.calibration.cameras["front"];
+        assert_eq!((cal.width_px, cal.fx_px), (Some(800), Some(700.0)));
+        assert_eq!(cal.mount.map(|m| m.pitch_deg), Some(10.0));
+        let p = Path::new("x.toml");
+        let e = parse("[[camera]]\nname = 'c'\ndevice = '/dev/video0'", p).unwrap_err();
+        assert!(
+            e.to_string().contains("V4L2 capture is not in this build"),
+            "{e}"
+        );
+        let e = parse("[[camera]]\nname = 'c'\nurl = 'rtsp://cam/'", p).unwrap_err();
+        assert!(
+            e.to_string().contains("sensor \"c\"") && e.to_string().contains("http://"),
+            "{e}"
+        );
+        let e = parse("[[camera]]\nname = 'c'", p).unwrap_err();
+        assert!(e.to_string().contains("give url"), "{e}");
+        let e = parse("[[camera]]\nname = 'gps'\nurl = 'sim'\n[[serial]]\nname='gps'\nkind='gps'\nprotocol='nmea'\ndevice='sim'", p).unwrap_err();
+        assert!(e.to_string().contains("twice"), "{e}");
     }
 
     #[test]

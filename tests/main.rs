@@ -5,6 +5,7 @@
 mod common;
 mod record_support;
 
+mod camera_mjpeg;
 mod capture_pcapng;
 mod cli_truthfulness;
 mod console_tmux;

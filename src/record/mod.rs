@@ -3,6 +3,7 @@
 //! stop on SIGINT/SIGTERM, `--duration`, `{"cmd":"stop"}` or a write failure. SIGHUP (the
 //! SSH session closing) is ignored: recording outlives the terminal.
 
+pub mod camera_task;
 pub mod fade_alarm;
 pub mod live;
 #[cfg(test)]
@@ -14,7 +15,7 @@ pub mod sim_state;
 pub mod split;
 pub mod status;
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -26,7 +27,7 @@ use tokio::sync::{mpsc, watch};
 use tracing::{info, warn};
 
 use crate::control::server::{self, ControlContext, ControlError, DaemonCommand};
-use crate::run::schema::{Event, EventKind};
+use crate::run::schema::{Event, EventKind, Protocol, SensorKind};
 use crate::run::WriterError;
 use crate::survey::SurveyFile;
 use run_state::{ClosedRun, SensorSpec, Shared};
@@ -75,7 +76,8 @@ fn sensor_specs(survey: &SurveyFile) -> Vec<SensorSpec> {
         protocol: l.protocol(),
         source: l.address.clone(),
         configured_rate_hz: l.frequency_hz,
-        serial: false,
+        unframed: false,
+        extra_metadata: BTreeMap::new(),
     });
     let serial = s.serial.iter().map(|c| SensorSpec {
         name: c.name.clone(),
@@ -83,9 +85,19 @@ fn sensor_specs(survey: &SurveyFile) -> Vec<SensorSpec> {
         protocol: c.protocol(),
         source: c.device.clone(),
         configured_rate_hz: c.rate_hz,
-        serial: true,
+        unframed: true,
+        extra_metadata: BTreeMap::new(),
     });
-    lms.chain(serial).collect()
+    let cameras = s.camera.iter().map(|c| SensorSpec {
+        name: c.name.clone(),
+        kind: SensorKind::Camera,
+        protocol: Protocol::Jpeg,
+        source: c.source().to_owned(),
+        configured_rate_hz: c.rate_hz,
+        unframed: true,
+        extra_metadata: camera_task::channel_metadata(survey.calibration.cameras.get(&c.name)),
+    });
+    lms.chain(serial).chain(cameras).collect()
 }
 
 /// The odometer's scale from the calibration (an integer `ticks_per_m = 50` as well).
@@ -130,6 +142,17 @@ pub async fn record(opts: RecordOptions) -> Result<RecordOutcome, RecordError> {
             cfg.clone(),
             opts.sim_state.clone(),
             rx,
+            stop_rx.clone(),
+        )));
+    }
+    let n_serial = opts.survey.survey.serial.len();
+    let mut camera_tasks = Vec::new();
+    for (i, cfg) in opts.survey.survey.camera.iter().enumerate() {
+        camera_tasks.push(tokio::spawn(camera_task::run(
+            shared.clone(),
+            n_lms + n_serial + i,
+            cfg.clone(),
+            opts.sim_state.clone(),
             stop_rx.clone(),
         )));
     }
@@ -217,6 +240,11 @@ pub async fn record(opts: RecordOptions) -> Result<RecordOutcome, RecordError> {
     for t in lms_tasks {
         if tokio::time::timeout(SHUTDOWN_GRACE, t).await.is_err() {
             warn!("a scanner did not close in time");
+        }
+    }
+    for t in camera_tasks {
+        if tokio::time::timeout(SHUTDOWN_GRACE, t).await.is_err() {
+            warn!("a camera did not close in time");
         }
     }
     let _ = tokio::task::spawn_blocking(move || {

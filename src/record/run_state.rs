@@ -52,8 +52,10 @@ pub struct SensorSpec {
     pub protocol: Protocol,
     pub source: String,
     pub configured_rate_hz: Option<f64>,
-    /// Serial sensors have an `unframed` channel too.
-    pub serial: bool,
+    /// Serial sensors and cameras have an `unframed` channel too.
+    pub unframed: bool,
+    /// Channel metadata beyond the common keys (a camera's `width_px`, `height_px`).
+    pub extra_metadata: BTreeMap<String, String>,
 }
 
 /// The run being written.
@@ -132,17 +134,19 @@ impl Shared {
     fn spec(&self) -> RunSpec {
         let mut channels = Vec::new();
         for s in &self.sensors {
+            let mut metadata = schema::sensor_channel_metadata(
+                s.kind,
+                s.protocol,
+                &s.source,
+                s.configured_rate_hz,
+            );
+            metadata.extend(s.extra_metadata.clone());
             channels.push(ChannelSpec {
                 topic: schema::sensor_topic(&s.name),
                 encoding: s.protocol.encoding().into(),
-                metadata: schema::sensor_channel_metadata(
-                    s.kind,
-                    s.protocol,
-                    &s.source,
-                    s.configured_rate_hz,
-                ),
+                metadata,
             });
-            if s.serial {
+            if s.unframed {
                 let mut m = BTreeMap::new();
                 m.insert(schema::CH_KIND.to_owned(), s.kind.name().to_owned());
                 channels.push(ChannelSpec {
@@ -221,7 +225,7 @@ impl Shared {
         let mut unframed = Vec::new();
         for s in &self.sensors {
             raw.push(writer.channel(&schema::sensor_topic(&s.name))?);
-            unframed.push(if s.serial {
+            unframed.push(if s.unframed {
                 Some(writer.channel(&schema::unframed_topic(&s.name))?)
             } else {
                 None
@@ -298,7 +302,8 @@ impl Shared {
         })
     }
 
-    /// Records one piece of a sensor's stream (`unframed` for bytes between frames).
+    /// Records one piece of a sensor's stream (`unframed` for bytes between frames);
+    /// `false` when a run is open and the piece could not be written to it.
     pub fn record(
         &self,
         sensor: usize,
@@ -306,24 +311,34 @@ impl Shared {
         at: Instant,
         publish_ns: Option<u64>,
         data: &[u8],
-    ) {
+    ) -> bool {
         let log = self.clock.utc_ns(at);
-        let Ok(slot) = self.run.read() else { return };
-        let Some(run) = slot.as_ref() else { return };
+        let Ok(slot) = self.run.read() else {
+            return false;
+        };
+        let Some(run) = slot.as_ref() else {
+            return true;
+        };
         let channel = if unframed {
             run.unframed.get(sensor).copied().flatten()
         } else {
             run.raw.get(sensor).copied()
         };
-        let Some(channel) = channel else { return };
+        let Some(channel) = channel else {
+            return false;
+        };
         let env = Envelope {
             channel,
             log_time_ns: log,
             publish_time_ns: publish_ns.unwrap_or(log),
             data: data.to_vec(),
         };
-        if let Err(e) = run.sender.record(env) {
-            warn!(%e, "message not recorded");
+        match run.sender.record(env) {
+            Ok(()) => true,
+            Err(e) => {
+                warn!(%e, "message not recorded");
+                false
+            }
         }
     }
 

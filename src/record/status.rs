@@ -53,6 +53,18 @@ pub struct LmsSettings {
     pub resolution_deg: Option<f64>,
 }
 
+/// A camera's counters beside `lost` (which is their sum of dropped and unwritten frames).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CameraCounters {
+    /// Frames the camera did not send, from gaps in its exposure time stamps.
+    pub dropped: u64,
+    /// Frames received that the recorder could not write.
+    pub unwritten: u64,
+    /// Parts that were not a JPEG frame (kept on the `unframed` channel).
+    pub bad_frames: u64,
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SensorStatus {
     pub name: String,
@@ -78,6 +90,9 @@ pub struct SensorStatus {
     pub last_age_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lms: Option<LmsSettings>,
+    /// A camera's frame counters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraCounters>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
     #[serde(skip)]
@@ -113,6 +128,7 @@ impl SensorStatus {
             unframed_bytes: 0,
             last_age_s: None,
             lms: None,
+            camera: (kind == SensorKind::Camera).then(CameraCounters::default),
             error: None,
             recent: VecDeque::new(),
             last: None,

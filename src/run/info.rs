@@ -14,6 +14,7 @@ use super::schema::{
     TIMESYNC_TOPIC,
 };
 use super::stamp;
+use crate::sensors::camera::FrameGaps;
 use crate::sensors::lms::client::LossCounter;
 
 /// An interval longer than this many nominal periods counts as a gap.
@@ -75,6 +76,8 @@ struct Acc {
     summary: Option<ChannelSummary>,
     protocol: Option<Protocol>,
     loss: Option<LossCounter>,
+    /// A camera's frames missing from the gaps in its exposure stamps (publish times).
+    frame_gaps: Option<(FrameGaps, u64)>,
     last_t: Option<u64>,
     intervals: Vec<u64>,
 }
@@ -98,6 +101,14 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
             let a = acc.entry(c.id).or_default();
             a.protocol = protocol;
             a.loss = counted.then(LossCounter::new);
+            let rate = c
+                .metadata
+                .get(CH_CONFIGURED_RATE_HZ)
+                .and_then(|v| v.parse().ok());
+            a.frame_gaps = (protocol == Some(Protocol::Jpeg))
+                .then(|| FrameGaps::new(rate))
+                .flatten()
+                .map(|g| (g, 0));
             a.summary = Some(ChannelSummary {
                 name: c.topic.clone(),
                 kind: c.metadata.get(CH_KIND).cloned(),
@@ -120,6 +131,7 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
         RunItem::Message {
             channel,
             log_time_ns,
+            publish_time_ns,
             data,
             ..
         } => {
@@ -154,6 +166,9 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
                     loss.observe(c);
                 }
             }
+            if let Some((gaps, lost)) = a.frame_gaps.as_mut() {
+                *lost += gaps.observe(publish_time_ns);
+            }
             if let Some(prev) = a.last_t {
                 a.intervals.push(log_time_ns.saturating_sub(prev));
             }
@@ -178,7 +193,8 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
             }
         }
     })?;
-    let channels = acc.into_values().filter_map(finish_channel).collect();
+    let mut channels: Vec<ChannelSummary> = acc.into_values().filter_map(finish_channel).collect();
+    add_unwritten_frames(&mut channels, metadata.get(META_COUNTERS));
     Ok(RunInfo {
         path: path.display().to_string(),
         complete: outcome.complete,
@@ -210,6 +226,9 @@ fn finish_channel(a: Acc) -> Option<ChannelSummary> {
         s.lost = Some(loss.lost);
         s.sequence_restarts = Some(loss.restarts);
     }
+    if let Some((_, lost)) = a.frame_gaps {
+        s.lost = Some(lost);
+    }
     // The configured rate when known; else the mean rate, which for bursty sensors (a GPS
     // sending its sentences per epoch back to back) is no period, hence the floor.
     let limit_s = match s.configured_rate_hz.filter(|hz| *hz > 0.0) {
@@ -225,6 +244,27 @@ fn finish_channel(a: Acc) -> Option<ChannelSummary> {
     }
     s.longest_interval_s = a.intervals.iter().max().map(|&d| d as f64 * 1e-9);
     Some(s)
+}
+
+/// A camera's frames that reached the recorder but not the file are only in the recorder's
+/// closing counters (`roadscan.counters`, `camera.unwritten`): added to the channel's `lost`.
+fn add_unwritten_frames(
+    channels: &mut [ChannelSummary],
+    counters: Option<&BTreeMap<String, String>>,
+) {
+    let Some(counters) = counters else { return };
+    for c in channels
+        .iter_mut()
+        .filter(|c| c.encoding == Protocol::Jpeg.encoding())
+    {
+        let unwritten = counters
+            .get(c.name.trim_start_matches('/'))
+            .and_then(|json| serde_json::from_str::<Value>(json).ok())
+            .and_then(|v| v.pointer("/camera/unwritten").and_then(Value::as_u64));
+        if let Some(n) = unwritten.filter(|&n| n > 0) {
+            c.lost = Some(c.lost.unwrap_or(0) + n);
+        }
+    }
 }
 
 /// Human-readable summary for the terminal.

@@ -5,6 +5,7 @@ pub mod config;
 pub mod lms_device;
 pub mod lms_state;
 pub mod lms_telegrams;
+pub mod mjpeg_server;
 pub mod noise;
 pub mod pacing;
 pub mod pty;
