@@ -24,6 +24,8 @@ fn live_scene_serves_ptys_and_writes_then_removes_its_state_file() {
             "127.0.0.1:0",
             "--lms400",
             "127.0.0.1:0",
+            "--camera",
+            "127.0.0.1:0",
             "--state",
         ])
         .arg(&state)

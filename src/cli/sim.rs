@@ -26,6 +26,10 @@ pub struct Args {
     /// Emulate an LMS400 listening on ADDR (repeatable).
     #[arg(long, value_name = "ADDR")]
     pub(super) lms400: Vec<SocketAddr>,
+    /// With --scene: serve the scene's camera (its `[camera]` table) as MJPEG over HTTP on
+    /// ADDR, at http://ADDR/mjpeg (port 0 picks a free port); default 127.0.0.1:8080.
+    #[arg(long, value_name = "ADDR", requires = "scene")]
+    pub(super) camera: Option<SocketAddr>,
     /// Emulator configuration (scanners, mounts, scene), e.g. samples/sim.toml.
     #[arg(long, value_name = "PATH")]
     pub(super) config: Option<PathBuf>,

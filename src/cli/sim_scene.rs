@@ -11,6 +11,7 @@ use std::time::{Duration, Instant, SystemTime};
 use anyhow::Context as _;
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
+use roadscan::sim::mjpeg_server::{FrameSource, MjpegOptions, MjpegServer};
 use roadscan::sim::pty::Pty;
 use roadscan::sim::run_file::emulated_mount;
 use roadscan::sim::server::LmsServer;
@@ -24,6 +25,8 @@ use super::sim::{wait_for_stop, Args};
 /// Default addresses (as without a scene): loopback, the SICK ports 2111 / 2112.
 const DEFAULT_LMS111: &str = "127.0.0.1:2111";
 const DEFAULT_LMS400: &str = "127.0.0.1:2112";
+/// Default camera address: loopback, port 8080 (mjpg-streamer's default).
+const DEFAULT_CAMERA: &str = "127.0.0.1:8080";
 
 pub fn run(args: &Args, scene_path: &Path) -> anyhow::Result<ExitCode> {
     // Refused before any work; the run writer refuses an existing --out on its own.
@@ -164,6 +167,7 @@ fn serve_live(
     runtime.block_on(async {
         let k = settings.noise_scale;
         let mut servers = Vec::new();
+        let mut cameras = Vec::new();
         let mut lms_state = Vec::new();
         let pick = |given: &[std::net::SocketAddr], default: &str| -> anyhow::Result<Vec<std::net::SocketAddr>> {
             Ok(if given.is_empty() { vec![default.parse()?] } else { given.to_vec() })
@@ -187,6 +191,18 @@ fn serve_live(
             println!("{} on {}", sensor.name(), pty.path().display());
             ptys.push((sensor, pty));
         }
+        let mut camera_url = None;
+        if let Some((source, rate_hz)) = camera_source(&model) {
+            let addr = match args.camera {
+                Some(a) => a,
+                None => DEFAULT_CAMERA.parse()?,
+            };
+            let options = MjpegOptions { rate_hz, start, t0_ns: wall_ns, skip: Default::default() };
+            let server = MjpegServer::spawn(addr, source, options).await.with_context(|| format!("cannot listen on {addr} (camera)"))?;
+            println!("camera {}", server.url());
+            camera_url = Some(server.url());
+            cameras.push(server);
+        }
         let state_path = args.state.clone().unwrap_or_else(default_state_path);
         let state = serde_json::json!({
             "pid": std::process::id(),
@@ -199,6 +215,7 @@ fn serve_live(
             "gps": ptys[0].1.path(),
             "imu": ptys[1].1.path(),
             "odometer": ptys[2].1.path(),
+            "camera": camera_url,
         });
         if let Some(dir) = state_path.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -219,10 +236,19 @@ fn serve_live(
         for server in servers {
             server.shutdown().await;
         }
+        for camera in cameras {
+            camera.shutdown().await;
+        }
         let _ = std::fs::remove_file(&state_path);
         anyhow::Ok(())
     })?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The scene's camera as a frame source and its rate; `None` without a camera. The scene
+/// renderer (`roadscan::sim::camera`) is not in this build yet, so no scene has one.
+fn camera_source(_model: &Arc<WorldModel>) -> Option<(Arc<dyn FrameSource>, f64)> {
+    None
 }
 
 /// Sends each serial sensor's bytes when the real clock reaches their simulated time; loops
