@@ -241,6 +241,7 @@ impl Emulator {
             .arg("--state")
             .arg(state)
             .args(["--lms111", "127.0.0.1:0", "--lms400", "127.0.0.1:0"])
+            .args(["--camera", "127.0.0.1:0"])
             .stdin(Stdio::null())
             .stdout(out)
             .stderr(err)
