@@ -630,6 +630,31 @@ mod tests {
         assert!(e.to_string().contains("twice"), "{e}");
     }
 
+    /// The commented-out camera of samples/survey.toml is a working example.
+    #[test]
+    fn the_sample_surveys_camera_example_parses_when_uncommented() {
+        let mut text = String::new();
+        let mut on = false;
+        for line in SAMPLE_SURVEY_TOML.lines() {
+            if line == "# [[camera]]" || line == "# [calibration.camera]" {
+                on = true;
+            }
+            if on && !line.starts_with("# ") {
+                on = false;
+            }
+            text.push_str(if on { &line[2..] } else { line });
+            text.push('\n');
+        }
+        let f = SurveyFile::from_text("s.toml".into(), text).unwrap();
+        assert_eq!(f.survey.camera[0].url.as_deref(), Some(SIM_DEVICE));
+        let c = &f.calibration.cameras["camera"];
+        assert_eq!(
+            (c.width_px, c.height_px, c.distortion.len()),
+            (Some(800), Some(600), 5)
+        );
+        assert_eq!(c.mount.map(|m| m.pitch_deg), Some(10.0));
+    }
+
     #[test]
     fn the_lane_setting_round_trips_through_the_route_metadata() {
         let s = parse("[run]\nvehicle_lane = 2\nlanes = 3", Path::new("x.toml")).unwrap();

@@ -257,3 +257,22 @@ fn every_panel_fits_80_by_24_with_16_colours() {
     }
     assert!(s.contains("LMS400") && s.contains("500/500"), "{s}");
 }
+
+#[test]
+fn the_sensor_list_shows_a_cameras_frame_rate_and_drops() {
+    let mut m = model();
+    let v = json!({"type":"status","recording":true,"run":"/runs/a.mcap","sensors":[
+        {"name":"lms111","kind":"lms111","state":"streaming","rate_hz":50.0,"configured_rate_hz":50.0,"lost":0},
+        {"name":"camera","kind":"camera","state":"streaming","rate_hz":9.0,"configured_rate_hz":10.0,"lost":7,
+         "camera":{"dropped":6,"unwritten":1,"bad_frames":0}}]});
+    update(&mut m, status(v, 0.0));
+    let s = screen(100, 30, |m, f| f.render_widget(m, f.area()), &m);
+    let row = s
+        .lines()
+        .find(|l| l.contains("CAMERA"))
+        .unwrap_or_else(|| panic!("no camera row:\n{s}"));
+    assert!(
+        row.contains("streaming") && row.contains("9/10") && row.contains(" 7 "),
+        "{row}"
+    );
+}
