@@ -409,3 +409,71 @@ fn camera_url_of(info: &serde_json::Value) -> String {
         .trim_matches('"')
         .to_owned()
 }
+
+#[test]
+fn the_recorder_reopens_a_camera_that_drops_and_counts_the_frames_between() {
+    let dir = tmp("camera-drop");
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let url = format!("http://{}/?action=stream", l.local_addr().unwrap());
+    // Two connections: frames 0…4, the camera goes away; frames 8…12 after the reopening.
+    let camera = std::thread::spawn(move || {
+        for frames in [0u64..5, 8..13] {
+            let (mut s, _) = l.accept().unwrap();
+            let mut req = [0u8; 1024];
+            let _ = s.read(&mut req);
+            s.write_all(
+                b"HTTP/1.0 200 OK\r\nContent-Type: multipart/x-mixed-replace; boundary=\"--frame\"\r\n\r\n",
+            )
+            .unwrap();
+            for k in frames {
+                let jpeg = synthetic_jpeg(k as f64 / 10.0).unwrap();
+                let stamp = T0_NS + k * 100_000_000;
+                let head = format!(
+                    "--frame\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\nX-Timestamp: {}.{:06}\r\n\r\n",
+                    jpeg.len(),
+                    stamp / 1_000_000_000,
+                    stamp % 1_000_000_000 / 1000
+                );
+                let _ = s.write_all(head.as_bytes());
+                let _ = s.write_all(&jpeg);
+                let _ = s.write_all(b"\r\n");
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        }
+    });
+    let survey = dir.join("survey.toml");
+    std::fs::write(
+        &survey,
+        format!("[[camera]]\nname = \"front\"\nurl = \"{url}\"\nrate_hz = 10\n"),
+    )
+    .unwrap();
+    let out = dir.join("run.mcap");
+    let rec = record_cmd(&survey, &out, &dir.join("ctl/c.sock"), 2.5)
+        .output()
+        .unwrap();
+    assert!(
+        rec.status.success(),
+        "record: {}",
+        String::from_utf8_lossy(&rec.stderr)
+    );
+    camera.join().unwrap();
+    let info = info_json(&out);
+    let cam = channel(&info, "/front");
+    assert_eq!(cam["messages"], 10, "{cam}");
+    assert_eq!(cam["lost"], 3, "{cam}");
+    let counters = info["metadata"]["roadscan.counters"]["front"]
+        .as_str()
+        .unwrap();
+    let counters: serde_json::Value = serde_json::from_str(counters).unwrap();
+    // The camera went away twice: after frame 4, and for good after frame 12.
+    assert_eq!(counters["reconnects"], 2, "{counters}");
+    assert_eq!(counters["camera"]["dropped"], 3, "{counters}");
+    let reopened = info["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["text"] == "camera stream dropped, reopened")
+        .unwrap_or_else(|| panic!("{}", info["events"]));
+    assert_eq!(reopened["count"], 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
