@@ -16,8 +16,12 @@ use roadscan::sim::mjpeg_server::{FrameSource, MjpegOptions, MjpegServer};
 
 use crate::record_support::*;
 
-/// UTC of emulator time 0 in these tests (2026-01-01T00:00:00Z).
-const T0_NS: u64 = 1_767_225_600_000_000_000;
+/// UTC of emulator time 0 in these tests: the whole second before the tests began (the
+/// recorder takes a camera's stamps as UTC when they lie near its clock).
+fn t0_ns() -> u64 {
+    static T0: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *T0.get_or_init(|| utc_now_ns() / 1_000_000_000 * 1_000_000_000)
+}
 const WIDTH: u32 = 64;
 const HEIGHT: u32 = 48;
 
@@ -37,7 +41,7 @@ fn synthetic_jpeg(t_s: f64) -> Result<Vec<u8>, String> {
 
 /// The emulator time of the frame stamped `stamp_ns` at `rate_hz` (frame k at k / rate).
 fn frame_time_s(stamp_ns: u64, rate_hz: f64) -> f64 {
-    let k = ((stamp_ns - T0_NS) as f64 * 1e-9 * rate_hz).round();
+    let k = ((stamp_ns - t0_ns()) as f64 * 1e-9 * rate_hz).round();
     k / rate_hz
 }
 
@@ -53,7 +57,7 @@ fn options(rate_hz: f64, start_in: Duration, skip: &[u64]) -> MjpegOptions {
     MjpegOptions {
         rate_hz,
         start: Instant::now() + start_in,
-        t0_ns: T0_NS,
+        t0_ns: t0_ns(),
         skip: skip.iter().copied().collect::<BTreeSet<_>>(),
     }
 }
@@ -127,7 +131,7 @@ fn frames_a_camera_skips_are_counted_exactly() {
         let period_ns = 40_000_000;
         let numbers: Vec<u64> = got
             .iter()
-            .map(|(_, t)| (t.unwrap() - T0_NS) / period_ns)
+            .map(|(_, t)| (t.unwrap() - t0_ns()) / period_ns)
             .collect();
         assert_eq!(numbers, [0, 1, 4, 5, 7, 8, 12, 13]);
         server.shutdown().await;
@@ -427,7 +431,7 @@ fn the_recorder_reopens_a_camera_that_drops_and_counts_the_frames_between() {
             .unwrap();
             for k in frames {
                 let jpeg = synthetic_jpeg(k as f64 / 10.0).unwrap();
-                let stamp = T0_NS + k * 100_000_000;
+                let stamp = t0_ns() + k * 100_000_000;
                 let head = format!(
                     "--frame\r\nContent-Type: image/jpeg\r\nContent-Length: {}\r\nX-Timestamp: {}.{:06}\r\n\r\n",
                     jpeg.len(),

@@ -27,6 +27,11 @@ const RETRY_INITIAL: Duration = Duration::from_millis(250);
 const RETRY_MAX: Duration = Duration::from_secs(5);
 /// Garbage and gap events are written at most this often per camera (all is counted).
 const EVENT_INTERVAL: Duration = Duration::from_secs(1);
+/// A stamp further than this from the host's UTC is not UTC: mjpg-streamer passes on the
+/// V4L2 buffer time, which is CLOCK_MONOTONIC on Linux since 3.x
+/// (`V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC`), seconds since boot. Such a stamp still counts
+/// gaps and is aligned in `/timesync`, but the publish time is then the receive time.
+pub const UTC_PLAUSIBLE_NS: u64 = 24 * 3600 * 1_000_000_000;
 /// Channel metadata keys of a camera's image size (the camera contract).
 pub const CH_WIDTH_PX: &str = "width_px";
 pub const CH_HEIGHT_PX: &str = "height_px";
@@ -42,6 +47,12 @@ pub fn channel_metadata(calibration: Option<&Camera>) -> BTreeMap<String, String
         }
     }
     m
+}
+
+/// The publish time of a frame stamped `stamp_ns` received at host UTC `log_ns`: the stamp
+/// when it reads as UTC ([`UTC_PLAUSIBLE_NS`]), else `None` (the log time is used).
+pub fn publish_time(stamp_ns: Option<u64>, log_ns: u64) -> Option<u64> {
+    stamp_ns.filter(|s| s.abs_diff(log_ns) <= UTC_PLAUSIBLE_NS)
 }
 
 /// The task body; returns when `stop` turns true.
@@ -168,7 +179,8 @@ impl CameraTask {
     }
 
     fn frame(&mut self, jpeg: &[u8], stamp_ns: Option<u64>, at: Instant) {
-        let written = self.shared.record(self.index, false, at, stamp_ns, jpeg);
+        let publish = publish_time(stamp_ns, self.shared.clock.utc_ns(at));
+        let written = self.shared.record(self.index, false, at, publish, jpeg);
         if let Some(ns) = stamp_ns {
             self.shared.clock_sample(&self.name, i128::from(ns), at);
         }
@@ -238,5 +250,29 @@ impl CameraTask {
             self.unframed_since_event = 0;
             self.last_unframed_event = Some(at);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_stamp_that_reads_as_utc_is_the_publish_time() {
+        let now = 1_765_000_000_000_000_000; // 2025-12-06
+        assert_eq!(
+            publish_time(Some(now - 40_000_000), now),
+            Some(now - 40_000_000)
+        );
+        // Seconds since boot (a V4L2 monotonic stamp) are not UTC.
+        assert_eq!(publish_time(Some(86_400_123_000_000), now), None);
+        assert_eq!(publish_time(None, now), None);
+        let m = channel_metadata(Some(&Camera {
+            width_px: Some(800),
+            height_px: None,
+            ..Camera::default()
+        }));
+        assert_eq!(m.get(CH_WIDTH_PX).map(String::as_str), Some("800"));
+        assert!(!m.contains_key(CH_HEIGHT_PX));
     }
 }
