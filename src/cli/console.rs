@@ -488,6 +488,15 @@ fn start_processes(args: &Args, survey: &SurveyFile, socket: &Path) -> anyhow::R
             a.push(flag.into());
             a.push(l.address.clone().into());
         }
+        // A camera at an explicit loopback URL is served there (`url = "sim"`: the default).
+        let camera = survey.survey.camera.iter().find_map(|c| {
+            let url = roadscan::sensors::camera::CameraUrl::parse(c.url.as_deref()?).ok()?;
+            url.socket_address().parse::<std::net::SocketAddr>().ok()
+        });
+        if let Some(addr) = camera {
+            a.push("--camera".into());
+            a.push(addr.to_string().into());
+        }
         if let Some(p) = &args.sim_settings {
             a.push("--settings".into());
             a.push(p.into());

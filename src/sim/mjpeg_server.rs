@@ -21,6 +21,9 @@ use crate::sensors::camera::multipart::format_timestamp;
 
 /// The path the emulated camera serves its stream on.
 pub const MJPEG_PATH: &str = "/mjpeg";
+/// mjpg-streamer's stream URL (`output_http`'s `?action=stream`), served too, so a survey
+/// written for such a camera finds the emulator's.
+pub const MJPG_STREAMER_TARGET: &str = "/?action=stream";
 /// The multipart boundary of the stream (RFC 2046 §5.1.1 bchars).
 pub const BOUNDARY: &str = "roadscanframe";
 /// Time a client has to send its request.
@@ -188,7 +191,8 @@ async fn serve(
     let _ = stream.set_nodelay(true);
     let target = read_request(&mut stream).await;
     let path = target.as_deref().map(|t| t.split('?').next().unwrap_or(t));
-    if path != Some(MJPEG_PATH) {
+    let streamer = target.as_deref() == Some(MJPG_STREAMER_TARGET);
+    if path != Some(MJPEG_PATH) && !streamer {
         let body = format!("the camera stream is at {MJPEG_PATH}\r\n");
         let answer = format!(
             "HTTP/1.1 404 Not Found\r\nContent-Type: text/plain\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
