@@ -481,3 +481,28 @@ fn the_recorder_reopens_a_camera_that_drops_and_counts_the_frames_between() {
     assert_eq!(reopened["count"], 3);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_emulated_camera_answers_its_paths_and_refuses_others() {
+    let rt = runtime();
+    rt.block_on(async {
+        let source: Arc<dyn FrameSource> = Arc::new(synthetic_jpeg);
+        let server = MjpegServer::spawn(
+            "127.0.0.1:0".parse().unwrap(),
+            source,
+            options(20.0, Duration::ZERO, &[]),
+        )
+        .await
+        .unwrap();
+        let base = format!("http://{}", server.local_addr());
+        let wrong = CameraUrl::parse(&format!("{base}/video")).unwrap();
+        let e = MjpegStream::open(&wrong, ClientOptions::default())
+            .await
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("HTTP 404"), "{e}");
+        let got = frames(&format!("{base}/?action=stream"), 1).await;
+        assert!(got[0].0.starts_with(&[0xFF, 0xD8]));
+        server.shutdown().await;
+    });
+}
