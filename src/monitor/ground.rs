@@ -16,8 +16,10 @@ pub struct GroundConfig {
     /// Inlier threshold `d` of Algorithm 2: point-to-line distance, m. 60 mm is five times the
     /// LMS111's 12 mm statistical error [datasheet] and under half a 150 mm kerb.
     pub inlier_distance_m: f64,
-    /// Fixed iteration cap of Algorithm 2. For ε = 0.5, p = 0.99 a line needs 16 samples
+    /// Iteration cap of Algorithm 2. For ε = 0.5, p = 0.99 a line needs 16 samples
     /// [robust-estimation §1]; ×4 leaves room for scans that are mostly walls and ceiling.
+    /// The sampling stops earlier once [`CONFIDENCE`] is reached for the inlier ratio found
+    /// so far ([`samples_needed`]).
     pub iterations: u32,
     /// Beams at least this far below the horizontal are ground candidates, degrees.
     pub min_depression_deg: f64,
@@ -49,6 +51,33 @@ impl Default for GroundConfig {
             max_tilt_deg: 10.0,
             seed: 0x005E_ED0F_6A0D,
         }
+    }
+}
+
+/// Probability that at least one sample was all road (Hartley & Zisserman, *Multiple View
+/// Geometry* 2nd ed. §4.7.1, adaptive N): sampling stops once it is reached for the best
+/// line's inlier ratio, itself a lower bound of the road's share. 0.999 rather than the
+/// textbook 0.99: a scan's fit is cheap, a missed road is a wrong clearance.
+pub const CONFIDENCE: f64 = 0.999;
+
+/// Fewest samples drawn before the adaptive stop may end the sampling: a first lucky line on
+/// a kerb top must not end the search on its own.
+const MIN_ITERATIONS: u32 = 8;
+
+/// Samples of two points needed so that one of them is all inliers with probability
+/// [`CONFIDENCE`] when a share `w` of the candidates are inliers: ⌈ln(1 − p) / ln(1 − w²)⌉
+/// (H&Z eq. 4.18, sample size 2); `u32::MAX` when no sample can be expected to be clean.
+#[must_use]
+pub fn samples_needed(w: f64) -> u32 {
+    let clean = (w * w).clamp(0.0, 1.0);
+    if clean >= 1.0 {
+        return 1;
+    }
+    let n = (1.0 - CONFIDENCE).ln() / (1.0 - clean).ln();
+    if n.is_finite() && n < f64::from(u32::MAX) {
+        n.ceil().max(1.0) as u32
+    } else {
+        u32::MAX
     }
 }
 
@@ -143,24 +172,30 @@ impl Line2 {
     }
 
     /// Orthogonal (total) least squares through points, `None` for fewer than two.
-    pub fn fit<I: Iterator<Item = (f64, f64)> + Clone>(points: I) -> Option<Line2> {
-        let (mut n, mut sy, mut sz) = (0.0, 0.0, 0.0);
-        for (y, z) in points.clone() {
+    ///
+    /// One pass (the points may be a filter that costs a distance per point): the sums are
+    /// taken about the first point, so the scatter `Σd² − (Σd)²/n` loses nothing to
+    /// cancellation for points metres from the origin and millimetres apart in height
+    /// (Chan, Golub & LeVeque, "Algorithms for computing the sample variance", 1983, §3).
+    pub fn fit<I: Iterator<Item = (f64, f64)>>(mut points: I) -> Option<Line2> {
+        let (y0, z0) = points.next()?;
+        let (mut n, mut sy, mut sz) = (1.0, 0.0, 0.0);
+        let (mut syy, mut szz, mut syz) = (0.0, 0.0, 0.0);
+        for (y, z) in points {
+            let (dy, dz) = (y - y0, z - z0);
             n += 1.0;
-            sy += y;
-            sz += z;
+            sy += dy;
+            sz += dz;
+            syy += dy * dy;
+            szz += dz * dz;
+            syz += dy * dz;
         }
         if n < 2.0 {
             return None;
         }
         let (my, mz) = (sy / n, sz / n);
-        let (mut syy, mut szz, mut syz) = (0.0, 0.0, 0.0);
-        for (y, z) in points {
-            let (dy, dz) = (y - my, z - mz);
-            syy += dy * dy;
-            szz += dz * dz;
-            syz += dy * dz;
-        }
+        let (syy, szz, syz) = (syy - sy * my, szz - sz * mz, syz - sy * mz);
+        let (my, mz) = (y0 + my, z0 + mz);
         // Direction (cos θ, sin θ) of the principal axis of the 2×2 scatter matrix, with
         // tan 2θ = 2·syz / (syy − szz), by the half-angle formulas (no trigonometry), each
         // branch the one without cancellation.
@@ -319,7 +354,11 @@ fn fit_ground_from(
     let mut best: Option<(u32, Line2)> = start.map(|l| (0, l));
     let min_nz = cfg.max_tilt_deg.to_radians().cos();
     let iterations = if start.is_some() { 0 } else { cfg.iterations };
-    for _ in 0..iterations {
+    let mut needed = u32::MAX;
+    for k in 0..iterations {
+        if k >= MIN_ITERATIONS.max(needed) {
+            break;
+        }
         let (a, b) = (rng.below(n), rng.below(n));
         let Some(line) = Line2::through(pt(a), pt(b)) else {
             continue;
@@ -332,6 +371,7 @@ fn fit_ground_from(
             count_beating(ys, zs, &line, cfg.inlier_distance_m, best.map(|(c, _)| c))
         {
             best = Some((count, line));
+            needed = samples_needed(f64::from(count) / n as f64);
         }
     }
     let (_, mut line) = best?;

@@ -158,3 +158,40 @@ fn with_the_agreed_mount_the_lower_half_is_the_road_below_the_scanner() {
     assert!(g.left_y_m < 2.1 && g.left_y_m > 2.0, "{g:?}");
     assert!(g.right_y_m > -5.0 && g.right_y_m < -4.8, "{g:?}");
 }
+
+#[test]
+fn the_adaptive_sample_count_is_the_smallest_that_reaches_the_confidence() {
+    // (1 − w²)^N is the chance that N two-point samples all hold an outlier (H&Z §4.7.1).
+    for k in 1..100 {
+        let w = f64::from(k) / 100.0;
+        let n = samples_needed(w);
+        let miss = |n: u32| (1.0 - w * w).powf(f64::from(n));
+        assert!(miss(n) <= 1.0 - CONFIDENCE + 1e-12, "w {w}: {n} samples miss too often");
+        assert!(n == 1 || miss(n - 1) > 1.0 - CONFIDENCE, "w {w}: {n} is not the fewest");
+    }
+    // Textbook figure at p = 0.99, ε = 0.5: 17 samples (H&Z Table 4.3, s = 2) — ours asks
+    // for more at p = 0.999.
+    assert!(samples_needed(0.5) > 17);
+    assert_eq!(samples_needed(1.0), 1);
+    assert_eq!(samples_needed(0.0), u32::MAX);
+}
+
+#[test]
+fn the_one_pass_fit_keeps_its_precision_far_from_the_origin() {
+    // Points on z = 0.02·y + 5, a kilometre out, moved ±1 mm along the line's normal in the
+    // pattern + − − + (zero sum, and uncorrelated with the position along the line over
+    // each four, so the total least-squares line is the true one).
+    let (k, b): (f64, f64) = (0.02, 5.0);
+    let norm = (1.0 + k * k).sqrt();
+    let pts: Vec<(f64, f64)> = (0..200)
+        .map(|i| {
+            let y = 1000.0 + 0.05 * f64::from(i);
+            let e = if i % 4 == 0 || i % 4 == 3 { 0.001 } else { -0.001 };
+            (y - e * k / norm, k * y + b + e / norm)
+        })
+        .collect();
+    let fit = Line2::fit(pts.iter().copied()).unwrap();
+    assert!((fit.gradient().unwrap() - k).abs() < 1e-9, "{fit:?}");
+    assert!((fit.height_at(1000.0).unwrap() - (k * 1000.0 + b)).abs() < 1e-9);
+    assert_eq!(Line2::fit([(1.0, 2.0)].into_iter()), None);
+}
