@@ -124,27 +124,17 @@ impl Echoes400 {
     /// The echoes of `scan` above [`MIN_OVERHEAD_M`] for a scanner mounted as `t`.
     pub fn of_scan(scan: &Lms400Scan, cache: &mut LayoutCache, t: &Transform2) -> Self {
         let layout = cache.layout(scan, t);
-        let kept: Vec<u16> = scan
-            .distances
-            .iter()
-            .zip(0u16..)
-            .map(|(&d, i)| {
-                let overhead = layout.is_overhead(i, d);
-                if overhead {
-                    d
-                } else {
-                    0
-                }
-            })
-            .collect();
-        let span = match (
-            kept.iter().position(|&d| d != 0),
-            kept.iter().rposition(|&d| d != 0),
-        ) {
-            (Some(first), Some(last)) => std::iter::once(first as u16)
-                .chain(kept[first..=last].iter().copied())
-                .collect(),
-            _ => Box::default(),
+        let d = &scan.distances;
+        let overhead = |i: usize| layout.is_overhead(i as u16, d[i]);
+        // Most scans of a run see no structure: find the span first, allocate only for it.
+        let span = match (0..d.len()).find(|&i| overhead(i)) {
+            Some(first) => {
+                let last = (first..d.len()).rev().find(|&i| overhead(i)).unwrap_or(first);
+                std::iter::once(first as u16)
+                    .chain((first..=last).map(|i| if overhead(i) { d[i] } else { 0 }))
+                    .collect()
+            }
+            None => Box::default(),
         };
         Self { layout, span }
     }

@@ -420,9 +420,10 @@ fn collect_inner(
     let (needs, progress) = (options.needs, options.progress);
     let require_lms111 = !options.lms111_optional;
     std::thread::scope(|scope| {
-        // The reader runs at most one group ahead of the reduction: raw batches waiting
-        // are memory (≈ 13 MB each in an LMS400-heavy run) and buy no speed.
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch>(1);
+        // The reader runs one group ahead of the reduction, so that the next group is read
+        // while this one reduces (with less, the cores wait for the reader between groups);
+        // more would be memory (≈ 13 MB a batch in an LMS400-heavy run) and buy no speed.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Batch>(group);
         let reader = scope.spawn(move || {
             let mut batch = Batch::default();
             let (mut scans, mut read) = (0usize, 0u64);
