@@ -330,6 +330,19 @@ fn lane_minimum(
             found
         })
         .collect();
+    for (c, r) in clusters.iter().zip(&refined) {
+        tracing::trace!(
+            lane_right_y_m = right_y,
+            lane_left_y_m = left_y,
+            chainage_m = c.chainage_m,
+            window_h_m = c.h_m,
+            window_y_m = c.y_m,
+            refined_chainage_m = r.chainage_m,
+            refined_h_m = r.h_m,
+            refined_y_m = r.y_m,
+            "lane minimum candidate"
+        );
+    }
     first_lowest(refined, tie_m, windows).map(|lm| relocated(lm, scans, right_y, left_y))
 }
 
