@@ -178,7 +178,12 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
             }
         }
     })?;
-    let channels = acc.into_values().filter_map(finish_channel).collect();
+    let mut channels: Vec<ChannelSummary> = acc.into_values().filter_map(finish_channel).collect();
+    for c in &mut channels {
+        if c.lost.is_none() && c.encoding == Protocol::Jpeg.encoding() {
+            c.lost = counted_lost(&metadata, &c.name);
+        }
+    }
     Ok(RunInfo {
         path: path.display().to_string(),
         complete: outcome.complete,
@@ -197,6 +202,18 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
         alignment,
         metadata,
     })
+}
+
+/// Frames a camera lost by the recorder's count (`roadscan.counters`, written when the run
+/// closed): a JPEG stream has no counter of its own to re-count from the file.
+fn counted_lost(metadata: &BTreeMap<String, BTreeMap<String, String>>, topic: &str) -> Option<u64> {
+    let json = metadata
+        .get(META_COUNTERS)?
+        .get(topic.strip_prefix('/').unwrap_or(topic))?;
+    serde_json::from_str::<Value>(json)
+        .ok()?
+        .get("lost")?
+        .as_u64()
 }
 
 fn finish_channel(a: Acc) -> Option<ChannelSummary> {

@@ -1,6 +1,7 @@
 //! Sensor emulator: a simulated survey vehicle in a described scene ([`World`]), and the
 //! servers that stand in for its sensors over real sockets and pseudo-terminals.
 
+pub mod camera;
 pub mod config;
 pub mod lms_device;
 pub mod lms_state;

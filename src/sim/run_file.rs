@@ -9,6 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use super::camera::{CameraRig, CAMERA_NAME};
 use super::sensors::lms::{Device, Ripple};
 use super::settings::{ScannerSettings, SimSettings};
 use super::world::SimSensor;
@@ -19,7 +20,7 @@ use crate::calibration::{
 use crate::record::split::{Piece, Splitter};
 use crate::run::schema::{
     self, Event, EventKind, Protocol, SensorKind, EVENTS_TOPIC, JSON_ENCODING, META_CALIBRATION,
-    META_ROUTE, META_SOFTWARE, META_SURVEY, OCTETS_ENCODING, TIMESYNC_TOPIC,
+    META_COUNTERS, META_ROUTE, META_SOFTWARE, META_SURVEY, OCTETS_ENCODING, TIMESYNC_TOPIC,
 };
 use crate::run::stamp;
 use crate::run::writer::{ChannelSpec, Envelope, RunSpec, RunWriter, WriterError, WriterSummary};
@@ -66,6 +67,12 @@ const SENSORS: [(SimSensor, &str, SensorKind, Protocol, bool); 5] = [
 const TIMESYNC_EVERY_NS: u64 = 1_000_000_000;
 /// LMDscandata's µs counter modulus.
 const LMS_CLOCK_MODULUS_US: u64 = 1 << 32;
+
+/// The emulated camera's frames reach the host this long after their exposure, ns (a
+/// network camera's JPEG encoding and a 100 kB frame on 100 Mbit/s Ethernet: a few ms).
+pub const CAMERA_LATENCY_NS: u64 = 8_000_000;
+/// Rendered frames queued ahead of the writer (a frame is ~1.4 MB of RGB while in flight).
+const CAMERA_QUEUE: usize = 2;
 
 /// Range-bias table entries of the emulated units, degrees apart.
 const BIAS_TABLE_STEP_DEG: f64 = 1.0;
@@ -267,6 +274,28 @@ fn write_run(
 ) -> Result<WriterSummary, WriterError> {
     let mut channels = Vec::new();
     let cfg = world.model().settings;
+    let camera = CameraRig::of_scene(world.model());
+    let mut calibration = calibration.clone();
+    let calibration = &mut calibration;
+    if let Some(rig) = &camera {
+        calibration
+            .cameras
+            .entry(CAMERA_NAME.to_owned())
+            .or_insert_with(|| rig.spec().calibration());
+        let mut metadata = schema::sensor_channel_metadata(
+            SensorKind::Camera,
+            Protocol::Jpeg,
+            "emulator",
+            Some(rig.spec().rate_hz),
+        );
+        metadata.insert("width_px".into(), rig.spec().width_px.to_string());
+        metadata.insert("height_px".into(), rig.spec().height_px.to_string());
+        channels.push(ChannelSpec {
+            topic: schema::sensor_topic(CAMERA_NAME),
+            encoding: Protocol::Jpeg.encoding().into(),
+            metadata,
+        });
+    }
     for ((sensor, _, kind, protocol, serial), name) in SENSORS.into_iter().zip(names) {
         let rate_hz = match sensor {
             SimSensor::Lms111 => cfg.lms111.rate_hz,
@@ -335,6 +364,10 @@ fn write_run(
         .collect::<Result<_, WriterError>>()?;
     let events = writer.channel(EVENTS_TOPIC)?;
     let timesync = writer.channel(TIMESYNC_TOPIC)?;
+    let camera_channel = match &camera {
+        Some(_) => Some(writer.channel(&schema::sensor_topic(CAMERA_NAME))?),
+        None => None,
+    };
     let mut splitters: Vec<Splitter> = SENSORS.iter().map(|s| Splitter::new(s.3)).collect();
     let mut trackers: Vec<ClockTracker> = names.iter().map(|n| ClockTracker::new(n)).collect();
     let mut date: Option<UtcDate> = None;
@@ -346,9 +379,15 @@ fn write_run(
         publish_time_ns: t,
         data: serde_json::to_vec(v).unwrap_or_default(),
     };
+    let mut frames = camera
+        .zip(camera_channel)
+        .map(|(rig, ch)| CameraFeed::start(rig, ch, world.model().t0_ns, out));
     let mut first = true;
     while let Some(msg) = world.next() {
         let t = msg.t_ns;
+        if let Some(f) = frames.as_mut() {
+            f.record_until(t, &tx)?;
+        }
         if first {
             let e = Event::new(EventKind::RunStart, "emulated run");
             tx.record(json(
@@ -415,7 +454,110 @@ fn write_run(
             }
         }
     }
+    if let Some(mut f) = frames {
+        f.record_until(u64::MAX, &tx)?;
+        tx.metadata(META_COUNTERS, f.counters())?;
+    }
     writer.finish()
+}
+
+/// The emulated camera's frames, rendered on a thread of their own ahead of the writer, in
+/// exposure order.
+struct CameraFeed {
+    rx: std::sync::mpsc::Receiver<Result<Vec<u8>, crate::sim::camera::CameraError>>,
+    channel: crate::run::writer::ChannelId,
+    rate_hz: f64,
+    t0_ns: u64,
+    /// Frames recorded, and frames in the survey.
+    next: u64,
+    count: u64,
+    bytes: u64,
+    out: std::path::PathBuf,
+}
+
+impl CameraFeed {
+    fn start(
+        rig: CameraRig,
+        channel: crate::run::writer::ChannelId,
+        t0_ns: u64,
+        out: &Path,
+    ) -> CameraFeed {
+        let (tx, rx) = std::sync::mpsc::sync_channel(CAMERA_QUEUE);
+        let count = rig.frame_count();
+        let rate_hz = rig.spec().rate_hz;
+        std::thread::spawn(move || {
+            for k in 0..count {
+                let frame = rig.frame_jpeg(rig.frame_time_ns(k) as f64 * 1e-9);
+                // The writer stopped (an error): nothing more to render.
+                if tx.send(frame).is_err() {
+                    break;
+                }
+            }
+        });
+        CameraFeed {
+            rx,
+            channel,
+            rate_hz,
+            t0_ns,
+            next: 0,
+            count,
+            bytes: 0,
+            out: out.to_path_buf(),
+        }
+    }
+
+    /// Records every frame received by `t_ns` (log time = exposure + [`CAMERA_LATENCY_NS`]).
+    fn record_until(
+        &mut self,
+        t_ns: u64,
+        tx: &crate::run::writer::RunSender,
+    ) -> Result<(), WriterError> {
+        while self.next < self.count {
+            let exposure_ns =
+                self.t0_ns + crate::sim::camera::frame_time_ns(self.next, self.rate_hz);
+            let log_ns = exposure_ns + CAMERA_LATENCY_NS;
+            if log_ns > t_ns {
+                break;
+            }
+            let fail = |reason: String| WriterError::Write {
+                path: self.out.clone(),
+                reason,
+            };
+            let jpeg = self
+                .rx
+                .recv()
+                .map_err(|_| fail("the camera renderer stopped".into()))?
+                .map_err(|e| fail(e.to_string()))?;
+            self.bytes += jpeg.len() as u64;
+            tx.record(Envelope {
+                channel: self.channel,
+                log_time_ns: log_ns,
+                publish_time_ns: exposure_ns,
+                data: jpeg,
+            })?;
+            self.next += 1;
+        }
+        Ok(())
+    }
+
+    /// The camera's entry of `roadscan.counters`, as the recorder writes its sensors'
+    /// (`record::status::SensorStatus`): every frame recorded, none lost.
+    fn counters(&self) -> BTreeMap<String, String> {
+        let status = serde_json::json!({
+            "name": CAMERA_NAME,
+            "kind": SensorKind::Camera.name(),
+            "source": "emulator",
+            "rate_hz": self.rate_hz,
+            "configured_rate_hz": self.rate_hz,
+            "messages": self.next,
+            "bytes": self.bytes,
+            "lost": 0,
+            "reconnects": 0,
+            "unframed_bytes": 0,
+            "last_age_s": null,
+        });
+        BTreeMap::from([(CAMERA_NAME.to_owned(), status.to_string())])
+    }
 }
 
 #[cfg(test)]

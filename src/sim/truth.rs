@@ -233,6 +233,9 @@ pub struct Truth {
     pub trajectory: Vec<PoseTruth>,
     /// The scanners' true range errors (tests of calibrations only).
     pub sensors: SensorsTruth,
+    /// The emulated camera (scenes with a `[camera]`): intrinsics, mount, pose per frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<super::camera::CameraTruth>,
 }
 
 impl Truth {
@@ -329,6 +332,10 @@ impl Truth {
             gps_outages,
             trajectory: trajectory(m),
             sensors: SensorsTruth::of(m),
+            camera: scene
+                .camera
+                .as_ref()
+                .map(|c| super::camera::camera_truth(m, c)),
         }
     }
 }

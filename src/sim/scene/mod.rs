@@ -136,6 +136,9 @@ pub struct Scene {
     #[serde(default)]
     pub gps_outages: Vec<Outage>,
     pub vehicle: VehicleSpec,
+    /// The emulated camera (`[camera]`; none without the table).
+    #[serde(default)]
+    pub camera: Option<crate::sim::camera::CameraSpec>,
     /// Directory of the scene file: profile files are found relative to it.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -261,6 +264,9 @@ impl Scene {
             if !(x > 0.1 && x < 10.0) {
                 return Err(self.invalid(name.into(), "0.1…10 m", x));
             }
+        }
+        if let Some(c) = &self.camera {
+            c.validate(self)?;
         }
         self.start_unix_s()?;
         Ok(())
