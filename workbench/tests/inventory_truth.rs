@@ -40,7 +40,9 @@ const REMISSION_TOL: f64 = 0.035;
 /// Emulates `scene_path` (LMS111 and odometer only: the inventory uses nothing else),
 /// writes the run, reads it back; returns the inventory, the truth and what was observable.
 fn run(scene_path: &Path, noise_scale: f64, seed: u64) -> (Inventory, Value, Observed) {
-    let scene = Scene::load(scene_path).unwrap();
+    let mut scene = Scene::load(scene_path).unwrap();
+    // The inventory reads the scanners: the camera (seconds a frame in a debug build) stays off.
+    scene.camera = None;
     let mut settings = SimSettings {
         noise_scale,
         ..SimSettings::default()

@@ -13,12 +13,10 @@ fn run_of(scene: &str, tag: &str) -> std::path::PathBuf {
     let scene_path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../samples/scenes")
         .join(scene);
-    let world = World::new(
-        Scene::load(&scene_path).unwrap(),
-        &SimSettings::default(),
-        2,
-    )
-    .unwrap();
+    let mut scene = Scene::load(&scene_path).unwrap();
+    // Batching is about the scans: the camera (seconds a frame in a debug build) stays off.
+    scene.camera = None;
+    let world = World::new(scene, &SimSettings::default(), 2).unwrap();
     let run = std::env::temp_dir().join(format!(
         "roadscan-wb-batches-{}-{tag}.mcap",
         std::process::id()
