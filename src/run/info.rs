@@ -195,6 +195,11 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
     })?;
     let mut channels: Vec<ChannelSummary> = acc.into_values().filter_map(finish_channel).collect();
     add_unwritten_frames(&mut channels, metadata.get(META_COUNTERS));
+    for c in &mut channels {
+        if c.lost.is_none() && c.encoding == Protocol::Jpeg.encoding() {
+            c.lost = counted_lost(&metadata, &c.name);
+        }
+    }
     Ok(RunInfo {
         path: path.display().to_string(),
         complete: outcome.complete,
@@ -213,6 +218,18 @@ pub fn summarise(path: &Path) -> Result<RunInfo, ReaderError> {
         alignment,
         metadata,
     })
+}
+
+/// Frames a camera lost by the recorder's count (`roadscan.counters`, written when the run
+/// closed): a JPEG stream has no counter of its own to re-count from the file.
+fn counted_lost(metadata: &BTreeMap<String, BTreeMap<String, String>>, topic: &str) -> Option<u64> {
+    let json = metadata
+        .get(META_COUNTERS)?
+        .get(topic.strip_prefix('/').unwrap_or(topic))?;
+    serde_json::from_str::<Value>(json)
+        .ok()?
+        .get("lost")?
+        .as_u64()
 }
 
 fn finish_channel(a: Acc) -> Option<ChannelSummary> {
@@ -253,16 +270,17 @@ fn add_unwritten_frames(
     counters: Option<&BTreeMap<String, String>>,
 ) {
     let Some(counters) = counters else { return };
+    // Only where `lost` was counted from the file's stamps (else the counters' `lost` is taken).
     for c in channels
         .iter_mut()
-        .filter(|c| c.encoding == Protocol::Jpeg.encoding())
+        .filter(|c| c.encoding == Protocol::Jpeg.encoding() && c.lost.is_some())
     {
         let unwritten = counters
             .get(c.name.trim_start_matches('/'))
             .and_then(|json| serde_json::from_str::<Value>(json).ok())
             .and_then(|v| v.pointer("/camera/unwritten").and_then(Value::as_u64));
-        if let Some(n) = unwritten.filter(|&n| n > 0) {
-            c.lost = Some(c.lost.unwrap_or(0) + n);
+        if let (Some(n), Some(lost)) = (unwritten, c.lost) {
+            c.lost = Some(lost + n);
         }
     }
 }
