@@ -506,3 +506,70 @@ fn the_emulated_camera_answers_its_paths_and_refuses_others() {
         server.shutdown().await;
     });
 }
+
+#[test]
+fn the_recorder_records_the_live_emulators_rendered_camera() {
+    let dir = tmp("camera-sim");
+    // urban-street with its camera made small, so an unoptimised build renders 10 Hz.
+    let scene = dir.join("scene.toml");
+    let mut text = std::fs::read_to_string(format!(
+        "{}/samples/scenes/urban-street.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    assert!(
+        text.trim_end().ends_with("[camera]"),
+        "the scene's last table is its camera"
+    );
+    text.push_str("width_px = 64\nheight_px = 48\nfx_px = 45.0\nfy_px = 45.0\n");
+    std::fs::write(&scene, text).unwrap();
+    let state = dir.join("sim.json");
+    let _sim = Sim::scene(&scene, &state);
+    let survey = dir.join("survey.toml");
+    std::fs::write(
+        &survey,
+        "[[lms]]\nname = \"lms111\"\nmodel = \"lms111\"\naddress = \"sim\"\nfrequency_hz = 50.0\nresolution_deg = 0.5\n\n\
+         [[camera]]\nname = \"camera\"\nurl = \"sim\"\nrate_hz = 10.0\n\n\
+         [calibration.camera]\nwidth_px = 64\nheight_px = 48\nfx_px = 45.0\nfy_px = 45.0\n",
+    )
+    .unwrap();
+    let out = dir.join("run.mcap");
+    let rec = record_cmd(&survey, &out, &dir.join("ctl/c.sock"), 3.0)
+        .arg("--sim-state")
+        .arg(&state)
+        .output()
+        .unwrap();
+    assert!(
+        rec.status.success(),
+        "record: {}",
+        String::from_utf8_lossy(&rec.stderr)
+    );
+    let info = info_json(&out);
+    let cam = channel(&info, "/camera");
+    assert!(cam["messages"].as_u64().unwrap() >= 20, "{cam}");
+    assert_eq!(cam["lost"], 0, "{cam}");
+    assert!(channel(&info, "/lms111")["messages"].as_u64().unwrap() >= 100);
+    let mut stamps = Vec::new();
+    read_run(&out, |item| {
+        if let RunItem::Message {
+            channel,
+            data,
+            publish_time_ns,
+            ..
+        } = item
+        {
+            if channel.topic == "/camera" {
+                let img =
+                    image::load_from_memory_with_format(data, image::ImageFormat::Jpeg).unwrap();
+                assert_eq!((img.width(), img.height()), (64, 48));
+                stamps.push(publish_time_ns);
+            }
+        }
+    })
+    .unwrap();
+    // Exposures 100 ms apart on the emulator clock (µs in X-Timestamp).
+    for w in stamps.windows(2) {
+        assert_eq!((w[1] - w[0]) / 1000, 100_000, "{stamps:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::Context as _;
+use roadscan::sim::camera::CameraRig;
 use roadscan::sim::config::{ScannerConfig, ScannerModel};
 use roadscan::sim::lms_device::EmulatedLms;
 use roadscan::sim::mjpeg_server::{FrameSource, MjpegOptions, MjpegServer};
@@ -245,10 +246,22 @@ fn serve_live(
     Ok(ExitCode::SUCCESS)
 }
 
-/// The scene's camera as a frame source and its rate; `None` without a camera. The scene
-/// renderer (`roadscan::sim::camera`) is not in this build yet, so no scene has one.
-fn camera_source(_model: &Arc<WorldModel>) -> Option<(Arc<dyn FrameSource>, f64)> {
-    None
+/// The scene's camera (its `[camera]` table) as a frame source and its rate; `None` without
+/// one. Live, the route loops: frames are rendered at the time into the current lap, as the
+/// scanners measure (`WorldSource::sim_time_s`), while their stamps run on.
+fn camera_source(model: &Arc<WorldModel>) -> Option<(Arc<dyn FrameSource>, f64)> {
+    let rig = CameraRig::of_scene(model)?;
+    let rate_hz = rig.spec().rate_hz;
+    let duration_s = model.duration_s();
+    let source = move |t_s: f64| {
+        let t = if duration_s > 0.0 {
+            t_s.rem_euclid(duration_s)
+        } else {
+            0.0
+        };
+        rig.frame_jpeg(t).map_err(|e| e.to_string())
+    };
+    Some((Arc::new(source), rate_hz))
 }
 
 /// Sends each serial sensor's bytes when the real clock reaches their simulated time; loops

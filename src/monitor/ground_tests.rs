@@ -166,8 +166,14 @@ fn the_adaptive_sample_count_is_the_smallest_that_reaches_the_confidence() {
         let w = f64::from(k) / 100.0;
         let n = samples_needed(w);
         let miss = |n: u32| (1.0 - w * w).powf(f64::from(n));
-        assert!(miss(n) <= 1.0 - CONFIDENCE + 1e-12, "w {w}: {n} samples miss too often");
-        assert!(n == 1 || miss(n - 1) > 1.0 - CONFIDENCE, "w {w}: {n} is not the fewest");
+        assert!(
+            miss(n) <= 1.0 - CONFIDENCE + 1e-12,
+            "w {w}: {n} samples miss too often"
+        );
+        assert!(
+            n == 1 || miss(n - 1) > 1.0 - CONFIDENCE,
+            "w {w}: {n} is not the fewest"
+        );
     }
     // Textbook figure at p = 0.99, ε = 0.5: 17 samples (H&Z Table 4.3, s = 2) — ours asks
     // for more at p = 0.999.
@@ -186,7 +192,11 @@ fn the_one_pass_fit_keeps_its_precision_far_from_the_origin() {
     let pts: Vec<(f64, f64)> = (0..200)
         .map(|i| {
             let y = 1000.0 + 0.05 * f64::from(i);
-            let e = if i % 4 == 0 || i % 4 == 3 { 0.001 } else { -0.001 };
+            let e = if i % 4 == 0 || i % 4 == 3 {
+                0.001
+            } else {
+                -0.001
+            };
             (y - e * k / norm, k * y + b + e / norm)
         })
         .collect();
