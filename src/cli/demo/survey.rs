@@ -9,6 +9,8 @@ use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use roadscan::sim::camera::{CameraSpec, CAMERA_NAME};
+use serde::Deserialize as _;
 
 use super::Args;
 
@@ -50,12 +52,16 @@ pub fn run(args: &Args, seconds: f64) -> anyhow::Result<ExitCode> {
     let workbench = workbench_beside(&exe)?;
 
     let scene = dir.join("scene.toml");
-    std::fs::write(&scene, scene_text(args.scene.as_deref())?)
+    let scene_toml = scene_text(args.scene.as_deref())?;
+    std::fs::write(&scene, &scene_toml)
         .with_context(|| format!("cannot write {}", scene.display()))?;
     let state = dir.join("sim.json");
     let config = dir.join("survey.toml");
-    std::fs::write(&config, survey_text(&state, &dir.join("control.sock"))?)
-        .with_context(|| format!("cannot write {}", config.display()))?;
+    std::fs::write(
+        &config,
+        survey_text(&state, &dir.join("control.sock"), &scene_toml)?,
+    )
+    .with_context(|| format!("cannot write {}", config.display()))?;
     let run = dir.join("run.mcap");
 
     eprintln!("demo: emulator on loopback ({})", scene.display());
@@ -181,8 +187,9 @@ fn scene_text(scene: Option<&str>) -> anyhow::Result<String> {
 
 /// The sample survey with its scanners at the addresses the emulator's state file names,
 /// the state file and the control socket in the demo's folder (nothing shared with another
-/// recorder or emulator on this machine).
-fn survey_text(state: &Path, socket: &Path) -> anyhow::Result<String> {
+/// recorder or emulator on this machine); with the emulator's camera (`url = "sim"`, its
+/// intrinsics and mount calibrated) when the scene has one.
+fn survey_text(state: &Path, socket: &Path, scene: &str) -> anyhow::Result<String> {
     let mut doc: toml::Table = SURVEY
         .parse()
         .context("the embedded samples/survey.toml does not parse")?;
@@ -211,7 +218,53 @@ fn survey_text(state: &Path, socket: &Path) -> anyhow::Result<String> {
             t.insert("address".into(), "sim".into());
         }
     }
+    if let Some(spec) = scene_camera(scene)? {
+        let mut camera = toml::Table::new();
+        camera.insert("name".into(), CAMERA_NAME.into());
+        camera.insert("url".into(), "sim".into());
+        camera.insert("rate_hz".into(), spec.rate_hz.into());
+        doc.insert("camera".into(), toml::Value::Array(vec![camera.into()]));
+        let c = spec.calibration();
+        let m = spec.mount();
+        let mut cal = toml::Table::new();
+        cal.insert("width_px".into(), i64::from(spec.width_px).into());
+        cal.insert("height_px".into(), i64::from(spec.height_px).into());
+        for (k, v) in [
+            ("fx_px", c.fx_px),
+            ("fy_px", c.fy_px),
+            ("cx_px", c.cx_px),
+            ("cy_px", c.cy_px),
+        ] {
+            if let Some(v) = v {
+                cal.insert(k.into(), v.into());
+            }
+        }
+        for (k, v) in [
+            ("x_m", m.x_m),
+            ("y_m", m.y_m),
+            ("z_m", m.z_m),
+            ("roll_deg", m.roll_deg),
+            ("pitch_deg", m.pitch_deg),
+            ("yaw_deg", m.yaw_deg),
+        ] {
+            cal.insert(k.into(), v.into());
+        }
+        let mut calibration = table(&mut doc, "calibration")?;
+        calibration.insert(CAMERA_NAME.into(), cal.into());
+        doc.insert("calibration".into(), calibration.into());
+    }
     Ok(toml::to_string(&doc)?)
+}
+
+/// The scene's `[camera]` table, typed (`None` without one).
+fn scene_camera(scene: &str) -> anyhow::Result<Option<CameraSpec>> {
+    let doc: toml::Table = scene.parse().context("the scene is not TOML")?;
+    match doc.get("camera") {
+        None => Ok(None),
+        Some(v) => Ok(Some(
+            CameraSpec::deserialize(v.clone()).context("the scene's [camera]")?,
+        )),
+    }
 }
 
 /// Runs one step to its end, its output into `log`; its exit code.
@@ -303,7 +356,7 @@ mod tests {
 
     #[test]
     fn the_embedded_survey_points_at_the_emulator_of_the_demo() {
-        let text = survey_text(Path::new("/d/sim.json"), Path::new("/d/c.sock")).unwrap();
+        let text = survey_text(Path::new("/d/sim.json"), Path::new("/d/c.sock"), SCENE).unwrap();
         let doc: toml::Table = text.parse().unwrap();
         assert_eq!(doc["sim"]["state_file"].as_str(), Some("/d/sim.json"));
         assert_eq!(doc["run"]["socket"].as_str(), Some("/d/c.sock"));
@@ -315,6 +368,29 @@ mod tests {
             doc["calibration"]["lms111"]["roll_deg"].as_float(),
             Some(98.0)
         );
+        // The default scene has no camera.
+        assert!(!doc.contains_key("camera"));
+    }
+
+    #[test]
+    fn a_scene_with_a_camera_puts_the_emulators_camera_in_the_survey() {
+        let scene = format!("{SCENE}\n[camera]\nwidth_px = 640\nheight_px = 480\nrate_hz = 12\n");
+        let text = survey_text(Path::new("/d/sim.json"), Path::new("/d/c.sock"), &scene).unwrap();
+        let f = roadscan::survey::SurveyFile::from_text("demo.toml".into(), text).unwrap();
+        let c = &f.survey.camera[0];
+        assert_eq!(
+            (c.name.as_str(), c.url.as_deref(), c.rate_hz),
+            ("camera", Some("sim"), Some(12.0))
+        );
+        let cal = &f.calibration.cameras["camera"];
+        // The image centre, the spec's default focal length and mount (the scene gave none).
+        assert_eq!(
+            (cal.width_px, cal.cx_px, cal.cy_px),
+            (Some(640), Some(320.0), Some(240.0))
+        );
+        let spec = CameraSpec::default();
+        assert_eq!(cal.fx_px, Some(spec.fx_px));
+        assert_eq!(cal.mount, Some(spec.mount()));
     }
 
     #[test]
