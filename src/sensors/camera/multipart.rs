@@ -559,6 +559,39 @@ mod tests {
     }
 
     proptest! {
+        /// Arbitrary bytes, rich in the stream's own tokens, in any chunks: no panic, the
+        /// same pieces as in one piece, never more bytes out than in.
+        #[test]
+        fn arbitrary_bytes_in_any_chunks(
+            tokens in proptest::collection::vec(0usize..9, 0..120),
+            cuts in proptest::collection::vec(1usize..30, 1..50),
+        ) {
+            const T: [&[u8]; 9] = [
+                b"--b", b"\r\n", b"\n", b"Content-Length: 3", b"Content-Type: image/jpeg",
+                b"\xFF\xD8", b"\xFF\xD9", b"x", b"--",
+            ];
+            let bytes: Vec<u8> = tokens.iter().flat_map(|&i| T[i].iter().copied()).collect();
+            let mut whole = PartParser::new("b");
+            let mut expected = whole.push(&bytes);
+            expected.extend(whole.finish());
+            let mut split = PartParser::new("b");
+            let mut got = Vec::new();
+            let mut rest = bytes.as_slice();
+            for c in cuts.iter().cycle() {
+                if rest.is_empty() { break; }
+                let (a, b) = rest.split_at((*c).min(rest.len()));
+                got.extend(split.push(a));
+                rest = b;
+            }
+            got.extend(split.finish());
+            prop_assert_eq!(&got, &expected);
+            let out: usize = got.iter().map(|p| match p {
+                Piece::Frame(f) => f.jpeg.len(),
+                Piece::Unframed { bytes, .. } => bytes.len(),
+            }).sum();
+            prop_assert!(out <= bytes.len());
+        }
+
         /// Any cut of a stream into chunks gives the same pieces as the stream in one piece.
         #[test]
         fn any_split_gives_the_same_pieces(
