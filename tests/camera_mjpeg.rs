@@ -363,10 +363,21 @@ fn the_recorder_writes_camera_frames_and_counts_a_stall_while_the_scanner_record
     assert_eq!(counters["lost"], 10, "{counters}");
     assert_eq!(counters["camera"]["dropped"], 10, "{counters}");
     assert_eq!(counters["camera"]["bad_frames"], 0, "{counters}");
-    let calibration = &info["metadata"]["roadscan.calibration"];
-    assert!(
-        calibration.to_string().contains("pitch_deg"),
-        "{calibration}"
+    // The survey's intrinsics and mount are the run's calibration of the camera.
+    let calibration = info["metadata"]["roadscan.calibration"]["json"]
+        .as_str()
+        .unwrap();
+    let calibration: serde_json::Value = serde_json::from_str(calibration).unwrap();
+    let c = &calibration["cameras"]["camera"];
+    assert_eq!(
+        (c["width_px"].as_u64(), c["fx_px"].as_f64()),
+        (Some(64), Some(50.0)),
+        "{c}"
+    );
+    assert_eq!(
+        (c["mount"]["x_m"].as_f64(), c["mount"]["pitch_deg"].as_f64()),
+        (Some(1.2), Some(12.0)),
+        "{c}"
     );
 
     let mut decoded = 0;
