@@ -271,18 +271,30 @@ fn encode_and_write(
     let group = CHUNK_POINTS * 2 * rayon::current_num_threads().max(1);
     std::thread::scope(|scope| -> Result<Extent, CloudError> {
         let (tx, rx) = std::sync::mpsc::sync_channel::<(Vec<u8>, Extent)>(QUEUED_SLABS);
+        // Written slabs come back to be filled again: fresh ones would cost a page fault
+        // every 4 KiB (a tenth of the time of a write).
+        let (back_tx, back_rx) = std::sync::mpsc::channel::<Vec<u8>>();
         let handle = scope.spawn(move || {
-            let (w, extent) = write_records(BufWriter::with_capacity(1 << 20, file), header, rx)?;
+            let recycle = |mut b: Vec<u8>| {
+                b.clear();
+                let _ = back_tx.send(b);
+            };
+            let (w, extent) =
+                write_records(BufWriter::with_capacity(1 << 20, file), header, rx, recycle)?;
             w.into_inner().map_err(|e| las::Error::Io(e.into_error()))?;
             Ok::<_, las::Error>(extent)
         });
         let mut failed = None;
         'groups: for block in points.chunks(group) {
+            let buffers: Vec<Vec<u8>> = (0..block.len().div_ceil(CHUNK_POINTS))
+                .map(|_| back_rx.try_recv().unwrap_or_default())
+                .collect();
             let encoded: Vec<Result<(Vec<u8>, Extent), CloudError>> = block
                 .par_chunks(CHUNK_POINTS)
-                .map(|chunk| {
+                .zip(buffers)
+                .map(|(chunk, mut bytes)| {
                     let mut proj = projector.clone();
-                    let mut bytes = Vec::with_capacity(chunk.len() * FORMAT6_RECORD_BYTES);
+                    bytes.reserve(chunk.len() * FORMAT6_RECORD_BYTES);
                     let mut extent = Extent::EMPTY;
                     for p in chunk {
                         let enu = Vector3::new(
@@ -366,6 +378,7 @@ fn write_records<W: Write + Seek>(
     mut w: W,
     header: &Header,
     slabs: impl IntoIterator<Item = (Vec<u8>, Extent)>,
+    mut recycle: impl FnMut(Vec<u8>),
 ) -> Result<(W, Extent), las::Error> {
     let start = w.stream_position()?;
     let mut empty = header.clone();
@@ -375,6 +388,7 @@ fn write_records<W: Write + Seek>(
     for (bytes, e) in slabs {
         w.write_all(&bytes)?;
         extent.merge(&e);
+        recycle(bytes);
     }
     w.write_all(header.point_padding())?;
     w.seek(SeekFrom::Start(start))?;
@@ -419,8 +433,28 @@ fn final_header(header: &Header, e: &Extent) -> Result<las::raw::Header, las::Er
 /// `Transform::inverse`, same rounding).
 #[inline]
 fn units(v: f64, t: &Transform) -> Option<i32> {
-    let n = ((v - t.offset) / t.scale).round();
-    (n >= f64::from(i32::MIN) && n <= f64::from(i32::MAX)).then_some(n as i32)
+    i32::try_from(round_half_away((v - t.offset) / t.scale)?).ok()
+}
+
+/// `x.round()` (half away from zero) as an integer, `None` for NaN and beyond ±2⁶², without
+/// the libm call `f64::round` is on x86-64 without SSE4.1: truncation is one instruction, and
+/// `x − trunc(x)` is exact (Sterbenz), so the half is decided exactly as `round` decides it.
+#[inline]
+fn round_half_away(x: f64) -> Option<i64> {
+    /// Well inside i64, where every f64 is an integer already.
+    const LIMIT: f64 = 4.6e18;
+    if !(x.abs() < LIMIT) {
+        return None;
+    }
+    let n = x as i64;
+    let f = x - n as f64;
+    Some(if f >= 0.5 {
+        n + 1
+    } else if f <= -0.5 {
+        n - 1
+    } else {
+        n
+    })
 }
 
 /// Appends the format 6 record of `p` at UTM `xyz` (LAS 1.4 R15 Table 20: X, Y, Z i32;
@@ -500,6 +534,43 @@ fn las_error(path: &Path, e: las::Error) -> CloudError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rounding is `f64::round`'s, at the halves, near the limits and at random.
+    #[test]
+    fn rounding_to_the_grid_is_rounding_half_away_from_zero() {
+        let mut cases = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4503599627370495.5,
+            -4503599627370495.5,
+            9.007199254740993e15,
+            1e18,
+            -1e18,
+        ];
+        let mut rng = crate::vision::rng::Rng::seeded(7);
+        cases.extend((0..100_000).map(|_| (rng.uniform() - 0.5) * 4e9));
+        cases.extend((0..1000).map(|k| f64::from(k) / 2.0 - 250.0));
+        for x in cases {
+            assert_eq!(round_half_away(x), Some(x.round() as i64), "{x}");
+        }
+        for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 5e18, -5e18] {
+            assert_eq!(round_half_away(x), None, "{x}");
+        }
+        let t = Transform {
+            scale: SCALE_M,
+            offset: 0.0,
+        };
+        assert_eq!(units(2_147_483.647, &t), Some(i32::MAX));
+        assert_eq!(units(2_147_483.648, &t), None);
+        assert_eq!(units(-2_147_483.648, &t), Some(i32::MIN));
+    }
 
     /// The direct encoding is the crate's, byte for byte.
     #[test]
@@ -597,7 +668,7 @@ mod tests {
                 slabs.push((bytes, extent));
             }
             let (ours, extent) =
-                write_records(std::io::Cursor::new(Vec::new()), &header, slabs).unwrap();
+                write_records(std::io::Cursor::new(Vec::new()), &header, slabs, drop).unwrap();
             assert_eq!(extent.points, n as u64);
             let mut theirs = Writer::new(std::io::Cursor::new(Vec::new()), header.clone()).unwrap();
             let slab = PointDataBuilder::new()
