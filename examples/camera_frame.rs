@@ -30,8 +30,14 @@ fn main() -> anyhow::Result<()> {
     }
     let model = Arc::new(WorldModel::new(scene, &SimSettings::default(), 1)?);
     let rig = CameraRig::new(model, spec);
-    let started = std::time::Instant::now();
     let t_s: f64 = t.parse().context("T_S")?;
+    let started = std::time::Instant::now();
+    rig.pixel_hit(t_s, 0.0, 0.0)?;
+    eprintln!(
+        "one frame's set-up and one ray: {:.3} s",
+        started.elapsed().as_secs_f64()
+    );
+    let started = std::time::Instant::now();
     let bytes = if out.ends_with(".ppm") {
         // Binary PPM (netpbm P6): for viewers without JPEG.
         let s = rig.spec();

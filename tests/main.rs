@@ -28,6 +28,7 @@ mod record_faults;
 mod record_sim_live;
 mod record_sim_loop;
 mod run_file;
+mod sim_camera;
 mod sim_live;
 mod sim_mount;
 mod sim_out;

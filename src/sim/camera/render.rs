@@ -21,8 +21,9 @@ use crate::sim::scene::{Structure, StructureKind};
 /// Farthest ground the camera renders, m (beyond it only haze: a 1 px footprint there is
 /// ≥ 0.5 m, and the haze has reached 99 %).
 pub const MAX_RANGE_M: f64 = 500.0;
-/// Haze (aerial perspective) e-folding distance, m: a hazy urban day (visibility ≈ 3·this).
-pub const HAZE_M: f64 = 120.0;
+/// Haze (aerial perspective) e-folding distance, m: a hazy urban day (visibility ≈ 3·this
+/// by Koschmieder's 3.9/σ for 2 % contrast).
+pub const HAZE_M: f64 = 180.0;
 /// Light under a tunnel's roof relative to daylight (road tunnels' interior zone is lit to
 /// a few % of the daylight luminance, CIE 88:2004; the camera's auto-exposure recovers
 /// part of it: 0.3 keeps the image readable yet clearly darker).
@@ -187,7 +188,8 @@ impl View<'_> {
             let dt = f / q;
             t += dt;
             if dt.abs() < 1e-4 {
-                break;
+                // Converged: the point moved less than 0.1 mm, its road coordinates stand.
+                return (t > 0.0 && t < MAX_RANGE_M).then_some((t, r));
             }
         }
         if !(t > 0.0 && t < MAX_RANGE_M) {

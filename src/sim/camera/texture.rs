@@ -14,22 +14,24 @@ pub const ASPHALT_OCTAVES: u32 = 6;
 pub const OCTAVE_GAIN: f64 = 0.8;
 /// Relative contrast of the asphalt texture (±): strong enough for FAST/ORB corners at
 /// 5–20 m, as on real road images where aggregate and stains give most corners.
-pub const ASPHALT_CONTRAST: f64 = 0.55;
+pub const ASPHALT_CONTRAST: f64 = 0.4;
 /// An octave fades in over wavelength/footprint from this ratio…
 const FADE_FROM: f64 = 1.5;
 /// …to this one (fully present): below 1.5 px per wavelength it would alias (Nyquist: 2).
 const FADE_TO: f64 = 3.0;
 
-/// A 64-bit mix of lattice coordinates and a layer (SplitMix64's finaliser, Steele et al.
-/// 2014), to a value in [−1, 1].
+/// A 32-bit mix of lattice coordinates and a layer (the "lowbias32" finaliser, C. Wellons,
+/// "Hash function prospector", 2018), to a value in [−1, 1].
 fn lattice(i: i64, j: i64, layer: u64) -> f64 {
-    let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
-        ^ layer.wrapping_mul(0x1656_67B1_9E37_79F9);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    let mut h = (i as u32).wrapping_mul(0x8DA6_B343)
+        ^ (j as u32).wrapping_mul(0xD816_3841)
+        ^ (layer as u32).wrapping_mul(0xCB1A_B31F);
+    h ^= h >> 16;
+    h = h.wrapping_mul(0x7FEB_352D);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x846C_A68B);
+    h ^= h >> 16;
+    f64::from(h) / f64::from(u32::MAX) * 2.0 - 1.0
 }
 
 /// Quintic fade 6t⁵ − 15t⁴ + 10t³ (Perlin 2002, "Improving noise"): C² across cells.
@@ -68,7 +70,7 @@ pub fn fractal(
     layer: u64,
 ) -> f64 {
     // Octaves that fall out still count in the norm: filtered noise loses contrast.
-    let norm: f64 = (0..octaves).map(|k| OCTAVE_GAIN.powi(k as i32)).sum();
+    let norm = (1.0 - OCTAVE_GAIN.powi(octaves as i32)) / (1.0 - OCTAVE_GAIN);
     let mut sum = 0.0;
     let mut wavelength = coarsest_m;
     let mut amplitude = 1.0;
@@ -89,6 +91,26 @@ pub fn fractal(
     }
 }
 
+/// Cell size of the asphalt's aggregate specks, m (chippings of a 10–14 mm surface dressing
+/// spread over ~5 cm cells).
+pub const SPECK_CELL_M: f64 = 0.05;
+/// Albedo change of a speck: pale quartzite chips and dark bitumen-rich spots, ±.
+pub const SPECK_CONTRAST: f64 = 0.6;
+
+/// Specks of `cell_m` cells at `(x, y)`: +1 pale, −1 dark, 0 plain, with edges as soft as the
+/// footprint needs (sharp corners where the pixel resolves them, for FAST/ORB).
+fn specks(x_m: f64, y_m: f64, cell_m: f64, footprint_m: f64, layer: u64) -> f64 {
+    let w = smoothstep(FADE_FROM, FADE_TO, cell_m / footprint_m.max(1e-6));
+    if w <= 0.0 {
+        return 0.0;
+    }
+    let n = value_noise(x_m / cell_m, y_m / cell_m, layer);
+    let edge = 0.04 + 0.5 * footprint_m / cell_m;
+    let pale = smoothstep(0.55 - edge, 0.55 + edge, n);
+    let dark = smoothstep(0.5 - edge, 0.5 + edge, -n);
+    w * (pale - dark)
+}
+
 /// Albedo factor of asphalt at world `(east, north)` seen with `footprint_m`: 1 ± contrast.
 pub fn asphalt(east_m: f64, north_m: f64, footprint_m: f64) -> f64 {
     let n = fractal(
@@ -99,8 +121,11 @@ pub fn asphalt(east_m: f64, north_m: f64, footprint_m: f64) -> f64 {
         footprint_m,
         0xA5,
     );
+    let grain = specks(east_m, north_m, SPECK_CELL_M, footprint_m, 0x5A)
+        + 0.6 * specks(east_m, north_m, 3.0 * SPECK_CELL_M, footprint_m, 0x5B);
     // Contrast stretch: value noise sums cluster near 0; 2.2 brings ±1σ to about ±0.5.
-    (1.0 + ASPHALT_CONTRAST * (2.2 * n).clamp(-1.0, 1.0)).max(0.05)
+    let blotch = ASPHALT_CONTRAST * (2.2 * n).clamp(-1.0, 1.0);
+    (1.0 + blotch + SPECK_CONTRAST * grain.clamp(-1.0, 1.0)).max(0.05)
 }
 
 /// Albedo factor of concrete (kerbs, walls, soffits) at surface coordinates `(a, b)`:
