@@ -4,7 +4,12 @@
 //! wall time (with both cores) for the camera alone to keep pace; the scanners, IMU, GPS and
 //! odometer add what `sim_world` measures.
 //!
-//! `cargo bench --bench sim_camera` (release). Frames/s = the reported throughput.
+//! The whole `sim --out` of urban-street (26.7 s of survey: every sensor and 268 camera
+//! frames, written to a run file) is timed too: faster than real time = under 26.7 s an
+//! iteration.
+//!
+//! `cargo bench --bench sim_camera -- frame` (one frame, frames/s = the throughput) and
+//! `cargo bench --bench sim_camera -- sim_out` (the whole run; 10 samples).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -12,7 +17,7 @@ use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use roadscan::sim::camera::CameraRig;
-use roadscan::sim::{Scene, SimSettings, WorldModel};
+use roadscan::sim::{Scene, SimSettings, World, WorldModel};
 
 /// Emulator time of the frame, s: on the curve, kerbs, lines and the "ED ONLY" marking ahead.
 const FRAME_T_S: f64 = 12.0;
@@ -27,13 +32,33 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_camera");
     g.sample_size(20);
     g.throughput(Throughput::Elements(1));
-    g.bench_function("urban_street_800x600_render_and_jpeg", |b| {
+    g.bench_function("frame_urban_street_800x600_render_and_jpeg", |b| {
         b.iter(|| black_box(rig.frame_jpeg(black_box(FRAME_T_S)).map(|j| j.len())))
     });
-    g.bench_function("urban_street_800x600_render", |b| {
+    g.bench_function("frame_urban_street_800x600_render", |b| {
         b.iter(|| black_box(rig.frame_rgb(black_box(FRAME_T_S)).map(|j| j.len())))
     });
     g.finish();
+    let mut g = c.benchmark_group("sim_camera_run");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(1));
+    let dir =
+        std::env::temp_dir().join(format!("roadscan-bench-sim-camera-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let mut k = 0u64;
+    g.bench_function("sim_out_urban_street_all_sensors_and_camera", |b| {
+        b.iter(|| {
+            k += 1;
+            let out = dir.join(format!("run-{k}.mcap"));
+            let world = World::from_model(Arc::clone(&model));
+            let summary = roadscan::sim::run_file::write_world(world, &out, &path)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let _ = std::fs::remove_file(&out);
+            black_box(summary.messages)
+        })
+    });
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 criterion_group!(benches, bench);

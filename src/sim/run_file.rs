@@ -482,13 +482,25 @@ impl CameraFeed {
         t0_ns: u64,
         out: &Path,
     ) -> CameraFeed {
+        // Two stages, so that encoding frame k overlaps rendering frame k + 1 (the renderer
+        // spreads its rows over the cores, the encoder is sequential).
         let (tx, rx) = std::sync::mpsc::sync_channel(CAMERA_QUEUE);
+        let (rgb_tx, rgb_rx) = std::sync::mpsc::sync_channel(CAMERA_QUEUE);
         let count = rig.frame_count();
         let rate_hz = rig.spec().rate_hz;
+        let encoder = rig.clone();
         std::thread::spawn(move || {
             for k in 0..count {
-                let frame = rig.frame_jpeg(rig.frame_time_ns(k) as f64 * 1e-9);
-                // The writer stopped (an error): nothing more to render.
+                let t_s = rig.frame_time_ns(k) as f64 * 1e-9;
+                // The encoder stopped (the writer did): nothing more to render.
+                if rgb_tx.send((t_s, rig.frame_rgb(t_s))).is_err() {
+                    break;
+                }
+            }
+        });
+        std::thread::spawn(move || {
+            for (t_s, rgb) in rgb_rx {
+                let frame = rgb.and_then(|rgb| encoder.encode(t_s, &rgb));
                 if tx.send(frame).is_err() {
                     break;
                 }

@@ -218,14 +218,20 @@ impl CameraRig {
     /// Frame at `t_s` as a JPEG image (baseline, quality [`JPEG_QUALITY`]).
     pub fn frame_jpeg(&self, t_s: f64) -> Result<Vec<u8>, CameraError> {
         let rgb = self.frame_rgb(t_s)?;
-        jpeg::encode(&rgb, self.spec.width_px, self.spec.height_px, JPEG_QUALITY).map_err(
-            |source| CameraError::Encode {
+        self.encode(t_s, &rgb)
+    }
+
+    /// A frame of [`CameraRig::frame_rgb`] (rendered at `t_s`) as JPEG, as
+    /// [`CameraRig::frame_jpeg`] encodes it: for pipelines that encode on another thread.
+    pub fn encode(&self, t_s: f64, rgb: &[u8]) -> Result<Vec<u8>, CameraError> {
+        jpeg::encode(rgb, self.spec.width_px, self.spec.height_px, JPEG_QUALITY).map_err(|source| {
+            CameraError::Encode {
                 t_s,
                 width_px: self.spec.width_px,
                 height_px: self.spec.height_px,
                 source: Box::new(source),
-            },
-        )
+            }
+        })
     }
 
     /// What the ray through pixel `(x, y)` (pixel centres at integer coordinates, OpenCV's

@@ -436,13 +436,21 @@ impl View<'_> {
             }
         }
         let (r, p) = self.locate(d, b, hint)?;
-        let (_, height) = self.beyond_wall(&r)?;
+        let (u_wall, height) = self.beyond_wall(&r)?;
         let z = p[2] - r.up_m;
         if z > height {
             return None;
         }
-        let (across, _) = self.footprint(b, 0.5);
-        let tex = texture::concrete(r.s_m, z, across);
+        // The wall's face along the road, or the end face where a wall starts (an abutment).
+        let kn = self.strip.knot(r.k)?;
+        let side = (r.u_m - u_wall).abs() < 0.05;
+        let (cos, a) = if side {
+            ((d[0] * kn.tn - d[1] * kn.te).abs(), r.s_m)
+        } else {
+            ((d[0] * kn.te + d[1] * kn.tn).abs(), r.u_m)
+        };
+        let (_, along) = self.footprint(b, cos);
+        let tex = texture::concrete(a, z, along);
         Some(RayHit {
             surface: Surface::Wall,
             range_m: b,
