@@ -212,6 +212,7 @@ pub fn write_world(
         EMULATOR_SURVEY_NAME,
         &names,
         &calibration,
+        CAMERA_NAME,
     )
 }
 
@@ -243,7 +244,14 @@ pub fn write_world_with_survey(
         .unwrap_or_else(|| default.to_owned())
     });
     let name = survey.path.display().to_string();
-    write_run(world, out, scene_path, &name, &names, &calibration)
+    // The survey's camera (its first calibrated one) records the emulated frames.
+    let camera = survey
+        .calibration
+        .cameras
+        .keys()
+        .next()
+        .map_or(CAMERA_NAME, String::as_str);
+    write_run(world, out, scene_path, &name, &names, &calibration, camera)
 }
 
 /// The run's `roadscan.route`: the scene's name, and as the crew's lane setting the lane the
@@ -271,6 +279,7 @@ fn write_run(
     survey_name: &str,
     names: &[String; SENSORS.len()],
     calibration: &Calibration,
+    camera_name: &str,
 ) -> Result<WriterSummary, WriterError> {
     let mut channels = Vec::new();
     let cfg = world.model().settings;
@@ -280,7 +289,7 @@ fn write_run(
     if let Some(rig) = &camera {
         calibration
             .cameras
-            .entry(CAMERA_NAME.to_owned())
+            .entry(camera_name.to_owned())
             .or_insert_with(|| rig.spec().calibration());
         let mut metadata = schema::sensor_channel_metadata(
             SensorKind::Camera,
@@ -291,7 +300,7 @@ fn write_run(
         metadata.insert("width_px".into(), rig.spec().width_px.to_string());
         metadata.insert("height_px".into(), rig.spec().height_px.to_string());
         channels.push(ChannelSpec {
-            topic: schema::sensor_topic(CAMERA_NAME),
+            topic: schema::sensor_topic(camera_name),
             encoding: Protocol::Jpeg.encoding().into(),
             metadata,
         });
@@ -365,7 +374,7 @@ fn write_run(
     let events = writer.channel(EVENTS_TOPIC)?;
     let timesync = writer.channel(TIMESYNC_TOPIC)?;
     let camera_channel = match &camera {
-        Some(_) => Some(writer.channel(&schema::sensor_topic(CAMERA_NAME))?),
+        Some(_) => Some(writer.channel(&schema::sensor_topic(camera_name))?),
         None => None,
     };
     let mut splitters: Vec<Splitter> = SENSORS.iter().map(|s| Splitter::new(s.3)).collect();
@@ -381,7 +390,7 @@ fn write_run(
     };
     let mut frames = camera
         .zip(camera_channel)
-        .map(|(rig, ch)| CameraFeed::start(rig, ch, world.model().t0_ns, out));
+        .map(|(rig, ch)| CameraFeed::start(rig, ch, camera_name, world.model().t0_ns, out));
     let mut first = true;
     while let Some(msg) = world.next() {
         let t = msg.t_ns;
@@ -466,6 +475,7 @@ fn write_run(
 struct CameraFeed {
     rx: std::sync::mpsc::Receiver<Result<Vec<u8>, crate::sim::camera::CameraError>>,
     channel: crate::run::writer::ChannelId,
+    name: String,
     rate_hz: f64,
     t0_ns: u64,
     /// Frames recorded, and frames in the survey.
@@ -479,6 +489,7 @@ impl CameraFeed {
     fn start(
         rig: CameraRig,
         channel: crate::run::writer::ChannelId,
+        name: &str,
         t0_ns: u64,
         out: &Path,
     ) -> CameraFeed {
@@ -509,6 +520,7 @@ impl CameraFeed {
         CameraFeed {
             rx,
             channel,
+            name: name.to_owned(),
             rate_hz,
             t0_ns,
             next: 0,
@@ -556,7 +568,7 @@ impl CameraFeed {
     /// (`record::status::SensorStatus`): every frame recorded, none lost.
     fn counters(&self) -> BTreeMap<String, String> {
         let status = serde_json::json!({
-            "name": CAMERA_NAME,
+            "name": self.name,
             "kind": SensorKind::Camera.name(),
             "source": "emulator",
             "rate_hz": self.rate_hz,
@@ -568,7 +580,7 @@ impl CameraFeed {
             "unframed_bytes": 0,
             "last_age_s": null,
         });
-        BTreeMap::from([(CAMERA_NAME.to_owned(), status.to_string())])
+        BTreeMap::from([(self.name.clone(), status.to_string())])
     }
 }
 
