@@ -230,3 +230,53 @@ fn sim_out_records_every_frame_as_a_jpeg_with_the_truths_exposure_times() {
     assert_eq!(cal["cameras"]["camera"]["mount"]["pitch_deg"], 10.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// [`FLAT`] 200 m long with a flat-roofed tunnel (5 m) from 60 to 140 m.
+fn tunnel() -> String {
+    FLAT.replace("length_m = 30", "length_m = 200")
+        .replace("[[0, 36], [30, 36]]", "[[0, 36], [200, 36]]")
+        .replace(
+            "[vehicle]",
+            "[[structures]]\nname = \"t\"\nkind = \"tunnel\"\nfrom_m = 60\nlength_m = 80\nwalls = \"both\"\n\
+             underside = { shape = \"flat\", height_m = 5.0 }\n[vehicle]",
+        )
+}
+
+#[test]
+fn inside_a_tunnel_the_roof_is_met_where_its_height_says_and_the_road_is_darker() {
+    let rig = rig(&tunnel());
+    // 10 m/s from s = 1.5 m: at 9.85 s the vehicle is at 100 m, the camera 1.8 m further on.
+    let (cx, cy) = (rig.spec().cx(), rig.spec().cy());
+    let inside_t = 9.85;
+    let top = rig.pixel_hit(inside_t, cx, 0.0).unwrap();
+    let elevation = (cy / F_PX).atan() - PITCH_DEG.to_radians();
+    let want = (5.0 - CAMERA_Z_M) / elevation.sin();
+    assert_eq!(top.surface, Surface::Structure, "{top:?}");
+    assert!(
+        (top.range_m - want).abs() < 0.02,
+        "roof at {} m, want {want} m",
+        top.range_m
+    );
+    // The walls stand at the road's edges: a ray level and to the left meets the left one.
+    let level_row = cy - F_PX * PITCH_DEG.to_radians().tan();
+    let left = rig.pixel_hit(inside_t, 0.0, level_row).unwrap();
+    assert_eq!(left.surface, Surface::Wall);
+    // Its bearing: cx px left over the pitched axis' forward length; the camera sits in the
+    // middle of lane 1, 0.5 + 3.5 / 2 m from the wall at the road's left border.
+    let forward = (((cy - level_row) / F_PX).powi(2) + 1.0).sqrt();
+    let bearing = (cx / F_PX / forward).atan();
+    let want = 2.25 / bearing.sin();
+    assert!(
+        (left.range_m - want).abs() < 0.01,
+        "wall at {} m, want {want} m",
+        left.range_m
+    );
+    // The road under the roof is darker than the same road in daylight (lower half).
+    let mean_lower = |t: f64| {
+        let rgb = rig.frame_rgb(t).unwrap();
+        let half = rgb.len() / 2;
+        rgb[half..].iter().map(|&b| f64::from(b)).sum::<f64>() / (rgb.len() - half) as f64
+    };
+    let (inside, outside) = (mean_lower(inside_t), mean_lower(1.0));
+    assert!(inside < 0.8 * outside, "inside {inside}, outside {outside}");
+}
