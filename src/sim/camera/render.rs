@@ -305,47 +305,57 @@ impl View<'_> {
     }
 
     /// A kerb or median the ray meets before it lands at `(t_g, r_g)` (descent `q`).
+    ///
+    /// Only the last stretch of the ray, from where it is a kerb's height above the road
+    /// (`t_top`) down to the road, can meet a kerb: on its top if the ray is over the top
+    /// at `t_top`, else on its face if the ray crosses the face's offset on the way down
+    /// (the short stretch is straight in road coordinates even on a curve).
     fn kerb(&self, d: [f64; 3], t_g: f64, r_g: &RoadPoint, q: f64) -> Option<RayHit> {
         let kn = self.strip.knot(r_g.k)?;
         let layout = self.rig.layouts.get(kn.section)?;
+        let h = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let uc = self.camera.u_m;
-        let du = r_g.u_m - uc;
-        if du.abs() < 1e-9 {
-            return None;
-        }
         let mut best: Option<RayHit> = None;
         for c in &layout.curbs {
-            let (near, far) = if uc < c.top_from_m {
-                (c.top_from_m, c.top_to_m)
+            // The lateral ground the stretch covers is at most its horizontal length.
+            let reach = h * c.height_m / q + 1e-3;
+            if r_g.u_m + reach < c.top_from_m || r_g.u_m - reach > c.top_to_m {
+                continue;
+            }
+            // The face the camera sees: the edge on its side of the top.
+            let near = if uc < c.top_from_m {
+                c.top_from_m
             } else if uc > c.top_to_m {
-                (c.top_to_m, c.top_from_m)
+                c.top_to_m
             } else {
                 continue;
             };
-            // Does the ray reach the kerb's near edge before it lands?
-            let f_near = (near - uc) / du;
-            if !(0.0..=1.0).contains(&f_near) {
+            let t_top = t_g - c.height_m / q;
+            if t_top <= 0.0 {
                 continue;
             }
-            let t_near = t_g * f_near;
-            let z_near = q * (t_g - t_near);
-            let hit = if z_near < c.height_m {
-                Some((t_near, Surface::KerbFace))
+            let (r_top, _) = self.locate(d, t_top, r_g.k)?;
+            let hit = if (c.top_from_m..=c.top_to_m).contains(&r_top.u_m) {
+                Some((t_top, Surface::Kerb))
+            } else if (r_top.u_m - near) * (r_g.u_m - near) <= 0.0 {
+                let f = (near - r_top.u_m) / (r_g.u_m - r_top.u_m);
+                Some((t_top + f.clamp(0.0, 1.0) * (t_g - t_top), Surface::KerbFace))
             } else {
-                let t_top = t_g - c.height_m / q;
-                let t_far = t_g * ((far - uc) / du);
-                (t_top <= t_far || (r_g.u_m - c.top_from_m) * (r_g.u_m - c.top_to_m) <= 0.0)
-                    .then_some((t_top, Surface::Kerb))
+                None
             };
             let Some((t, kind)) = hit else { continue };
             if best.is_some_and(|b| b.range_m <= t) {
                 continue;
             }
             let (r, p) = self.locate(d, t, r_g.k)?;
-            let (across, along) = self.footprint(t, if kind == Surface::Kerb { q } else { 0.7 });
             let (tex, light) = match kind {
-                Surface::Kerb => (texture::concrete(p[0], p[1], along), 1.0),
-                _ => (texture::concrete(r.s_m, p[2], across), WALL_LIGHT),
+                Surface::Kerb => (texture::concrete(p[0], p[1], self.footprint(t, q).1), 1.0),
+                _ => {
+                    let cos = (d[0] * kn.tn - d[1] * kn.te).abs();
+                    let z = p[2] - self.strip.ground_up_m(&self.rig.model.ground, &r);
+                    let along = self.footprint(t, cos).1;
+                    (texture::concrete(r.s_m, z, along), WALL_LIGHT)
+                }
             };
             best = Some(RayHit {
                 surface: kind,
