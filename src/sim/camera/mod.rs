@@ -216,6 +216,9 @@ impl CameraRig {
     }
 
     /// Frame at `t_s` as a JPEG image (baseline, quality [`JPEG_QUALITY`]).
+    ///
+    /// `t_s` counts from the survey start and lies within the route's duration (a live
+    /// server looping the route passes the time modulo it); outside, [`CameraError::Time`].
     pub fn frame_jpeg(&self, t_s: f64) -> Result<Vec<u8>, CameraError> {
         let rgb = self.frame_rgb(t_s)?;
         self.encode(t_s, &rgb)

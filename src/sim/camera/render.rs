@@ -746,3 +746,36 @@ impl Gamma {
         self.table.get(i).copied().unwrap_or(255)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coverage_of_a_footprint_by_a_line_and_by_dashes() {
+        // A 0.1 m footprint half over a line's edge.
+        assert!((overlap(0.95, 1.05, 1.0, 1.2) - 0.5).abs() < 1e-12);
+        assert_eq!(overlap(0.0, 0.1, 1.0, 1.2), 0.0);
+        // 3 m dashes every 12 m: 0…12 holds 3 m of paint, 10.5…13.5 half a dash.
+        assert!((dashed_length(12.0, 3.0, 12.0) - 3.0).abs() < 1e-12);
+        assert!((dashed_length(25.0, 3.0, 12.0) - 7.0).abs() < 1e-12);
+        let c = (dashed_length(13.5, 3.0, 12.0) - dashed_length(10.5, 3.0, 12.0)) / 3.0;
+        assert!((c - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn points_inside_and_outside_a_triangle() {
+        let tri = [(0.0, 0.0), (2.0, 1.0), (0.0, 2.0)];
+        assert!(inside(&tri, 0.5, 1.0));
+        assert!(!inside(&tri, 1.9, 0.2));
+        assert!(!inside(&tri, -0.1, 1.0));
+    }
+
+    #[test]
+    fn gamma_maps_black_white_and_mid_grey() {
+        let g = Gamma::default();
+        assert_eq!((g.encode(0.0), g.encode(1.0), g.encode(7.0)), (0, 255, 255));
+        // 0.5^(1/2.2) = 0.7297 → 186.
+        assert_eq!(g.encode(0.5), 186);
+    }
+}

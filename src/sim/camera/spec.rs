@@ -38,7 +38,8 @@ pub struct CameraSpec {
     /// Focal lengths, px.
     pub fx_px: f64,
     pub fy_px: f64,
-    /// Principal point, px from the top-left pixel's corner; default the image centre.
+    /// Principal point, px, pixel centres at integer coordinates (OpenCV's convention: the
+    /// top-left pixel's centre is (0, 0)); default `width/2`, `height/2`.
     pub cx_px: Option<f64>,
     pub cy_px: Option<f64>,
     /// Optical centre in the vehicle frame (x forward, y left, z up), m.
