@@ -16,11 +16,13 @@ use std::path::Path;
 use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use roadscan::sim::camera::CameraRig;
+use roadscan::sim::camera::{CameraRig, CameraSpec};
 use roadscan::sim::{Scene, SimSettings, World, WorldModel};
 
 /// Emulator time of the frame, s: on the curve, kerbs, lines and the "ED ONLY" marking ahead.
 const FRAME_T_S: f64 = 12.0;
+/// Emulator time of the tunnel frame, s (60 km/h: 320 m in, 30 m before the upgrade).
+const TUNNEL_T_S: f64 = 19.0;
 
 fn bench(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/scenes/urban-street.toml");
@@ -37,6 +39,18 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("frame_urban_street_800x600_render", |b| {
         b.iter(|| black_box(rig.frame_rgb(black_box(FRAME_T_S)).map(|j| j.len())))
+    });
+    // Inside the Moore Park tunnel (walls, arch, lights, bulges; the road rising ahead) with
+    // the default camera: the costliest view the shipped scenes give.
+    let tunnel =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("samples/scenes/moore-park-tunnel.toml");
+    let tunnel = Scene::load(&tunnel).unwrap_or_else(|e| panic!("{e}"));
+    let tunnel = Arc::new(
+        WorldModel::new(tunnel, &SimSettings::default(), 1).unwrap_or_else(|e| panic!("{e}")),
+    );
+    let in_tunnel = CameraRig::new(tunnel, CameraSpec::default());
+    g.bench_function("frame_moore_park_tunnel_800x600_render_and_jpeg", |b| {
+        b.iter(|| black_box(in_tunnel.frame_jpeg(black_box(TUNNEL_T_S)).map(|j| j.len())))
     });
     g.finish();
     let mut g = c.benchmark_group("sim_camera_run");

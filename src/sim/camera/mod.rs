@@ -250,9 +250,8 @@ impl CameraRig {
         camera_truth(&self.model, &self.spec)
     }
 
-    /// Lowest any part of `st` hangs over the road (a bound for the ray march), m.
-    fn lowest_underside(&self, st: &Structure) -> f64 {
-        let mut z = f64::INFINITY;
+    /// How low `st` hangs over the road (bounds for the ray march under it).
+    fn lowest_underside(&self, st: &Structure) -> render::Floor {
         let extent = self
             .layouts
             .iter()
@@ -260,34 +259,34 @@ impl CameraRig {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| {
                 (a.0.min(b.0), a.1.max(b.1))
             });
-        for i in 0..=32 {
-            let u = extent.0 + (extent.1 - extent.0) * f64::from(i) / 32.0;
-            if let Some(b) = st.base(u) {
-                z = z.min(b);
-            }
-        }
+        let base = (0..=32)
+            .filter_map(|i| st.base(extent.0 + (extent.1 - extent.0) * f64::from(i) / 32.0))
+            .fold(f64::INFINITY, f64::min);
+        let mut features = f64::INFINITY;
         if let Some(l) = &st.lights {
-            z = z.min(l.bottom_m);
+            features = features.min(l.bottom_m);
         }
         for g in &st.girders {
-            z = z.min(g.bottom_m);
+            features = features.min(g.bottom_m);
         }
         for p in &st.poles {
-            z = z.min(p.bottom_m);
+            features = features.min(p.bottom_m);
         }
         for b in &st.bulges {
-            z = z.min(b.bottom_m);
+            features = features.min(b.bottom_m);
         }
         if let Some(cb) = &st.cross_beams {
             for p in &cb.bottom {
-                z = z.min(p[1]);
+                features = features.min(p[1]);
             }
         }
-        let camber = st.camber_m.min(0.0);
-        if z.is_finite() {
-            z + camber - 0.05
-        } else {
-            0.0
+        // A cambered underside dips by up to camber_m (when negative); 5 cm of margin.
+        let camber = st.camber_m.min(0.0) - 0.05;
+        let all = base.min(features);
+        render::Floor {
+            all: if all.is_finite() { all + camber } else { 0.0 },
+            features: features + camber,
+            camber_m: camber,
         }
     }
 
@@ -322,7 +321,7 @@ impl CameraRig {
                 up_m: p[2],
             });
         let camera_z_m = p[2] - strip.ground_up_m(&self.model.ground, &camera);
-        let structures: Vec<(&Structure, f64)> = self
+        let structures: Vec<(&Structure, render::Floor)> = self
             .model
             .scene
             .structures
@@ -331,6 +330,17 @@ impl CameraRig {
             .map(|st| (st, self.lowest_underside(st)))
             .collect();
         let walls = !structures.is_empty() || self.layouts.iter().any(|l| !l.walls.is_empty());
+        // The road's steepest elevation seen from the camera (knots beyond 2 m; 0.01 of
+        // margin covers the wheel-path profiles and the border-to-lane offset).
+        let max_road_tan = strip
+            .knots
+            .iter()
+            .filter_map(|kn| {
+                let dist = (kn.east_m - p[0]).hypot(kn.north_m - p[1]);
+                (dist > 2.0).then(|| (kn.up_m - p[2]) / dist)
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+            + 0.01;
         Ok(View {
             rig: self,
             pose,
@@ -338,6 +348,7 @@ impl CameraRig {
             camera,
             camera_z_m,
             walls,
+            max_road_tan,
             structures,
         })
     }

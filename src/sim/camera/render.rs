@@ -41,10 +41,16 @@ pub const LAMP_LUMINANCE: f64 = 1.6;
 pub const VERGE_REMISSION: f64 = 0.12;
 /// Apparent depth of a tunnel portal or a bridge deck's edge above its underside, m.
 pub const PORTAL_DEPTH_M: f64 = 2.5;
+/// Height of a wall beside an open structure side or without a stated height, m (as the
+/// slice: `scene::slicing`).
+const DEFAULT_WALL_M: f64 = 6.0;
 /// Horizontal step of the march under a structure, m (lights, beams ≥ 0.3 m long).
 pub const STRUCTURE_STEP_M: f64 = 0.15;
 /// Rays whose descent towards the road is slower than this per metre never meet it.
 const MIN_DESCENT: f64 = 1e-4;
+/// Step along a ray searching for road rising ahead, as a fraction of the range (a 1 px
+/// footprint is ~range/560: 2 % steps cannot step over a visible rise).
+const RISING_STEP_OF_RANGE: f64 = 0.02;
 
 /// Linear RGB, 1 = a white surface in daylight.
 type Rgb = [f64; 3];
@@ -67,8 +73,20 @@ pub struct View<'a> {
     pub camera_z_m: f64,
     /// Any wall along the visible stretch.
     pub walls: bool,
-    /// Structures over the visible stretch, each with the lowest it hangs, m.
-    pub structures: Vec<(&'a Structure, f64)>,
+    /// The steepest elevation (tan) at which the camera sees any road of the stretch: rays
+    /// above it meet no road.
+    pub max_road_tan: f64,
+    /// Structures over the visible stretch, each with how low it hangs.
+    pub structures: Vec<(&'a Structure, Floor)>,
+}
+
+/// How low a structure hangs above the nominal road, m: anything of it, its hanging
+/// features (lights, beams, girders, poles, bulges), and the camber's lowest term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Floor {
+    pub all: f64,
+    pub features: f64,
+    pub camber_m: f64,
 }
 
 /// Where a ray ended.
@@ -171,7 +189,7 @@ impl View<'_> {
     fn ground(&self, d: [f64; 3], hint: &mut usize) -> Option<(f64, RoadPoint)> {
         let q0 = self.descent(d, self.camera.k);
         if q0 < MIN_DESCENT {
-            return None;
+            return self.rising_ground(d, hint);
         }
         let mut t = self.camera_z_m / q0;
         for _ in 0..6 {
@@ -198,6 +216,42 @@ impl View<'_> {
         let (r, _) = self.locate(d, t, *hint)?;
         *hint = r.k;
         Some((t, r))
+    }
+
+    /// Where a ray that does not descend towards the road under the camera meets road that
+    /// rises ahead (a sag, an upgrade), by stepping along it and bisecting the crossing.
+    fn rising_ground(&self, d: [f64; 3], hint: &mut usize) -> Option<(f64, RoadPoint)> {
+        let h = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        if h < 1e-9 || d[2] / h >= self.max_road_tan {
+            return None;
+        }
+        let above = |t: f64, hint: usize| -> Option<(bool, RoadPoint)> {
+            let (r, p) = self.locate(d, t, hint)?;
+            Some((p[2] > self.strip.ground_up_m(&self.rig.model.ground, &r), r))
+        };
+        let (mut a, mut b) = (0.0, 1.0);
+        loop {
+            if b > MAX_RANGE_M {
+                return None;
+            }
+            let (up, r) = above(b, *hint)?;
+            *hint = r.k;
+            if !up {
+                break;
+            }
+            a = b;
+            b += (RISING_STEP_OF_RANGE * b).max(0.5);
+        }
+        for _ in 0..20 {
+            let m = (a + b) / 2.0;
+            if above(m, *hint)?.0 {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        let (r, _) = self.locate(d, b, *hint)?;
+        Some((b, r))
     }
 
     /// Pixel footprint on a surface at range `t` whose normal makes `cos` with the ray:
@@ -371,50 +425,57 @@ impl View<'_> {
         best
     }
 
-    /// Walls at `s`: (left wall u, right wall u, height), each `None` where there is none.
-    fn walls_at(&self, r: &RoadPoint) -> [Option<(f64, f64)>; 2] {
+    /// Walls at `r`'s chainage: the left and right wall's offset, each `None` where there is
+    /// none, and the structure whose wall it is (`None`: the cross-section's own wall).
+    fn walls_at(&self, r: &RoadPoint) -> [Option<(f64, Option<&Structure>)>; 2] {
+        use crate::sim::scene::structures::WallSides;
         let mut out = [None, None];
-        let Some(kn) = self.strip.knot(r.k) else {
-            return out;
-        };
-        let Some(layout) = self.rig.layouts.get(kn.section) else {
+        let Some(layout) = self
+            .strip
+            .knot(r.k)
+            .and_then(|kn| self.rig.layouts.get(kn.section))
+        else {
             return out;
         };
         let mid = (layout.extent_m.0 + layout.extent_m.1) / 2.0;
-        for &(u, h) in &layout.walls {
-            out[usize::from(u > mid)] = Some((u, h));
+        for &(u, _) in &layout.walls {
+            out[usize::from(u > mid)] = Some((u, None));
         }
-        for (st, _) in &self.structures {
+        for &(st, _) in &self.structures {
             if !st.covers(r.s_m) {
                 continue;
             }
-            use crate::sim::scene::structures::WallSides;
             let (lo, hi) = st.extent(layout.extent_m);
-            let top = |u: f64| st.base(u).map_or(6.0, |z| z + st.camber(r.s_m - st.from_m));
             if matches!(st.walls, WallSides::Both | WallSides::Left) {
-                out[0] = Some((lo, top(lo)));
+                out[0] = Some((lo, Some(st)));
             }
             if matches!(st.walls, WallSides::Both | WallSides::Right) {
-                out[1] = Some((hi, top(hi)));
+                out[1] = Some((hi, Some(st)));
             }
         }
         out
     }
 
-    /// Beyond a wall laterally at `t`: the wall's `(u, height)`.
-    fn beyond_wall(&self, r: &RoadPoint) -> Option<(f64, f64)> {
-        let [l, rr] = self.walls_at(r);
-        if let Some((u, h)) = l {
-            if r.u_m < u {
-                return Some((u, h));
-            }
+    /// The wall `r` lies beyond laterally: its offset and whose it is.
+    fn beyond_wall(&self, r: &RoadPoint) -> Option<(f64, Option<&Structure>)> {
+        let [left, right] = self.walls_at(r);
+        left.filter(|w| r.u_m < w.0)
+            .or(right.filter(|w| r.u_m > w.0))
+    }
+
+    /// Height of the wall at offset `u` of `st` (its underside there) or of the section.
+    fn wall_height(&self, r: &RoadPoint, u: f64, st: Option<&Structure>) -> f64 {
+        match st {
+            Some(st) => st
+                .base(u)
+                .map_or(DEFAULT_WALL_M, |z| z + st.camber(r.s_m - st.from_m)),
+            None => self
+                .strip
+                .knot(r.k)
+                .and_then(|kn| self.rig.layouts.get(kn.section))
+                .and_then(|l| l.walls.iter().find(|w| (w.0 - u).abs() < 1e-9))
+                .map_or(DEFAULT_WALL_M, |w| w.1),
         }
-        if let Some((u, h)) = rr {
-            if r.u_m > u {
-                return Some((u, h));
-            }
-        }
-        None
     }
 
     /// The first wall the ray meets before `t_end`.
@@ -441,12 +502,14 @@ impl View<'_> {
             } else {
                 a = m;
             }
-            if b - a < 2e-3 {
+            // 1 mm, or a twentieth of the pixel's footprint there.
+            if b - a < (b / self.rig.spec.fx_px / 20.0).max(1e-3) {
                 break;
             }
         }
         let (r, p) = self.locate(d, b, hint)?;
-        let (u_wall, height) = self.beyond_wall(&r)?;
+        let (u_wall, st) = self.beyond_wall(&r)?;
+        let height = self.wall_height(&r, u_wall, st);
         let z = p[2] - r.up_m;
         if z > height {
             return None;
@@ -486,7 +549,8 @@ impl View<'_> {
         let kn = self.strip.knot(self.camera.k)?;
         let forward = (d[0] * kn.te + d[1] * kn.tn) / h;
         let mut best: Option<RayHit> = None;
-        for &(st, floor) in &self.structures {
+        for &(st, fl) in &self.structures {
+            let floor = fl.all;
             let (s0, s1) = (st.from_m, st.from_m + st.length_m);
             let inside_now = (s0..=s1).contains(&self.camera.s_m);
             let mut t = if inside_now {
@@ -551,7 +615,10 @@ impl View<'_> {
                     break;
                 }
                 let z = p[2] - r.up_m;
-                if z >= floor {
+                // The full underside only where the ray is as high as something there hangs.
+                let reach =
+                    z >= fl.features || st.base(r.u_m).is_some_and(|b| z >= b + fl.camber_m);
+                if reach {
                     if let Some(under) = st.underside(r.s_m - s0, r.u_m) {
                         if z >= under {
                             found = Some((prev, t));
