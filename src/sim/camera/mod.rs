@@ -21,12 +21,12 @@
 //! the route), globally and instantly (no rolling shutter, no motion blur, no noise): the
 //! same time always gives the same bytes.
 
-pub mod jpeg;
+mod jpeg;
 pub mod pose;
-pub mod render;
-pub mod road;
+mod render;
+mod road;
 pub mod spec;
-pub mod texture;
+mod texture;
 
 use std::sync::Arc;
 
