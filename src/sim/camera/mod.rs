@@ -1,5 +1,5 @@
 //! The emulated camera: what a forward/down-looking pinhole camera on the vehicle sees of
-//! the scene, rendered by ray casting ([`render`]) and encoded as JPEG ([`jpeg`]).
+//! the scene, rendered by ray casting (`render`) and encoded as JPEG (`jpeg`).
 //!
 //! A scene opts in with a `[camera]` table ([`CameraSpec`]); [`CameraRig`] then renders
 //! the view at any emulator time:
