@@ -263,12 +263,14 @@ impl View<'_> {
 
     /// Road-surface colour at `r` seen along `d` from `t`: asphalt texture, lines, markings.
     fn road_colour(&self, d: [f64; 3], t: f64, r: &RoadPoint, q: f64) -> (Surface, Rgb) {
-        let scene = &self.rig.model.scene;
-        let Some(kn) = self.strip.knot(r.k) else {
+        let (Some(kn), Some(layout)) = (
+            self.strip.knot(r.k),
+            self.strip
+                .knot(r.k)
+                .and_then(|k| self.rig.layouts.get(k.section)),
+        ) else {
             return (Surface::Road, HAZE);
         };
-        let section = &scene.cross_section[kn.section.min(scene.cross_section.len() - 1)];
-        let layout = &self.rig.layouts[kn.section.min(self.rig.layouts.len() - 1)];
         let (across, along) = self.footprint(t, q);
         // The footprint's extent along s and u: its long axis lies along the ray.
         let h = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
@@ -285,67 +287,7 @@ impl View<'_> {
                 scale(VERGE_TINT, VERGE_REMISSION * tex * self.light_at(r.s_m)),
             );
         }
-        let base = match material_at(scene, r.s_m) {
-            Material::Asphalt => section.asphalt_remission,
-            m => m.remission(),
-        };
-        // Lines: coverage of the footprint box by each painted line (dashes included).
-        let mut cover = 0.0_f64;
-        let mut paint = base;
-        let line_r = section.line_remission();
-        let (s_lo, s_hi) = (r.s_m - w_s / 2.0, r.s_m + w_s / 2.0);
-        for l in &layout.lines {
-            let cu = overlap(
-                r.u_m - w_u / 2.0,
-                r.u_m + w_u / 2.0,
-                l.centre_m - l.width_m / 2.0,
-                l.centre_m + l.width_m / 2.0,
-            );
-            if cu <= 0.0 {
-                continue;
-            }
-            let cs = match l.style {
-                LineStyle::Solid => 1.0,
-                LineStyle::None => 0.0,
-                LineStyle::Dashed => {
-                    let (dash, period) = (
-                        section.lines.dash_m,
-                        section.lines.dash_m + section.lines.gap_m,
-                    );
-                    let a = s_lo - section.from_m;
-                    let b = s_hi - section.from_m;
-                    (dashed_length(b, dash, period) - dashed_length(a, dash, period)) / (b - a)
-                }
-            };
-            if cu * cs > cover {
-                cover = cu * cs;
-                paint = line_r;
-            }
-        }
-        // Markings (they lie over the lines, as in the slice): 2×2 samples in the footprint.
-        for (m, bounds, polys) in &self.rig.markings {
-            if r.s_m + w_s < bounds.0
-                || r.s_m - w_s > bounds.1
-                || r.u_m + w_u < bounds.2
-                || r.u_m - w_u > bounds.3
-            {
-                continue;
-            }
-            let mut n = 0;
-            for (ds, du) in [(-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25)] {
-                let (s, u) = (r.s_m + ds * w_s, r.u_m + du * w_u);
-                if polys.iter().any(|poly| inside(poly, s, u)) {
-                    n += 1;
-                }
-            }
-            if n > 0 {
-                let c = f64::from(n) / 4.0;
-                let rm = m.remission_over(base);
-                // Over a line, the marking's share replaces the line's.
-                paint = (paint * cover * (1.0 - c) + rm * c) / (cover * (1.0 - c) + c);
-                cover = cover * (1.0 - c) + c;
-            }
-        }
+        let (base, cover, paint) = paint_at(self.rig, kn.section, r.s_m, r.u_m, w_s, w_u);
         let tex = texture::asphalt(p[0], p[1], along);
         // Paint fills the asphalt's voids: its texture is weaker.
         let paint_tex = 1.0 + 0.25 * (tex - 1.0);
@@ -786,6 +728,88 @@ impl View<'_> {
     }
 }
 
+/// The road's paint at `(s, u)` over a footprint `w_s × w_u` in section `section`, as the
+/// scanners' slice paints it (`scene::slicing::slice_at`: lines painted where their style
+/// says, faded by `line_remission`; markings over them, faded by `remission_over` the
+/// road's base): `(base remission, painted fraction, paint remission)`.
+fn paint_at(
+    rig: &CameraRig,
+    section: usize,
+    s_m: f64,
+    u_m: f64,
+    w_s: f64,
+    w_u: f64,
+) -> (f64, f64, f64) {
+    let scene = &rig.model.scene;
+    let (Some(section), Some(layout)) =
+        (scene.cross_section.get(section), rig.layouts.get(section))
+    else {
+        return (0.0, 0.0, 0.0);
+    };
+    let base = match material_at(scene, s_m) {
+        Material::Asphalt => section.asphalt_remission,
+        m => m.remission(),
+    };
+    // Lines: coverage of the footprint box by each painted line (dashes included).
+    let mut cover = 0.0_f64;
+    let mut paint = base;
+    let line_r = section.line_remission();
+    let (s_lo, s_hi) = (s_m - w_s / 2.0, s_m + w_s / 2.0);
+    for l in &layout.lines {
+        let cu = overlap(
+            u_m - w_u / 2.0,
+            u_m + w_u / 2.0,
+            l.centre_m - l.width_m / 2.0,
+            l.centre_m + l.width_m / 2.0,
+        );
+        if cu <= 0.0 {
+            continue;
+        }
+        let cs = match l.style {
+            LineStyle::Solid => 1.0,
+            LineStyle::None => 0.0,
+            LineStyle::Dashed => {
+                let (dash, period) = (
+                    section.lines.dash_m,
+                    section.lines.dash_m + section.lines.gap_m,
+                );
+                let a = s_lo - section.from_m;
+                let b = s_hi - section.from_m;
+                (dashed_length(b, dash, period) - dashed_length(a, dash, period)) / (b - a)
+            }
+        };
+        if cu * cs > cover {
+            cover = cu * cs;
+            paint = line_r;
+        }
+    }
+    // Markings (they lie over the lines, as in the slice): 2×2 samples in the footprint.
+    for (m, bounds, polys) in &rig.markings {
+        if s_m + w_s < bounds.0
+            || s_m - w_s > bounds.1
+            || u_m + w_u < bounds.2
+            || u_m - w_u > bounds.3
+        {
+            continue;
+        }
+        let mut n = 0;
+        for (ds, du) in [(-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25)] {
+            let (s, u) = (s_m + ds * w_s, u_m + du * w_u);
+            if polys.iter().any(|poly| inside(poly, s, u)) {
+                n += 1;
+            }
+        }
+        if n > 0 {
+            let c = f64::from(n) / 4.0;
+            let rm = m.remission_over(base);
+            // Over a line, the marking's share replaces the line's.
+            paint = (paint * cover * (1.0 - c) + rm * c) / (cover * (1.0 - c) + c);
+            cover = cover * (1.0 - c) + c;
+        }
+    }
+    (base, cover, paint)
+}
+
 /// Linear → 8-bit gamma (1/2.2) by table.
 #[derive(Debug, Clone)]
 pub struct Gamma {
@@ -836,6 +860,59 @@ mod tests {
         assert!(inside(&tri, 0.5, 1.0));
         assert!(!inside(&tri, 1.9, 0.2));
         assert!(!inside(&tri, -0.1, 1.0));
+    }
+
+    #[test]
+    fn the_cameras_paint_is_the_scanners_slice_paint() {
+        use crate::sim::scene::slicing::slice_at;
+        use crate::sim::slice::SurfaceKind;
+        use crate::sim::{Scene, SimSettings, WorldModel};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("samples/scenes/urban-street.toml");
+        let scene = Scene::load(&path).unwrap();
+        let model =
+            std::sync::Arc::new(WorldModel::new(scene, &SimSettings::default(), 1).unwrap());
+        let rig = CameraRig::of_scene(&model).unwrap();
+        let (mut compared, mut painted) = (0, 0);
+        // Over the "80", the "ED ONLY" and the arrow, dashes and edge lines (3.7 cm × 1.3 cm).
+        for i in 0..4000 {
+            let s_m = 55.0 + 0.037 * f64::from(i);
+            let slice = slice_at(&model.scene, &model.ground, s_m);
+            let section = crate::sim::camera::road::section_index(&model.scene, s_m);
+            for j in 0..600 {
+                let u_m = 0.013 * f64::from(j);
+                let Some(piece) = slice.surfaces.iter().find(|f| {
+                    matches!(
+                        f.kind,
+                        SurfaceKind::Asphalt | SurfaceKind::PaintedLine | SurfaceKind::Marking
+                    ) && f.from.y_m + 2e-3 < u_m
+                        && u_m < f.to.y_m - 2e-3
+                }) else {
+                    continue;
+                };
+                let (base, cover, paint) = paint_at(&rig, section, s_m, u_m, 1e-7, 1e-7);
+                let seen = if cover > 0.5 { paint } else { base };
+                // Polygons' vertices in s: a sample within 2 mm of a marking's end may differ.
+                let near_end = rig
+                    .markings
+                    .iter()
+                    .any(|(_, b, _)| (s_m - b.0).abs() < 2e-3 || (s_m - b.1).abs() < 2e-3);
+                if !near_end {
+                    assert!(
+                        (seen - piece.remission).abs() < 1e-12,
+                        "s {s_m} u {u_m}: camera {seen}, slice {} ({:?})",
+                        piece.remission,
+                        piece.kind
+                    );
+                }
+                compared += 1;
+                painted += usize::from(piece.kind != SurfaceKind::Asphalt);
+            }
+        }
+        assert!(
+            compared > 1_000_000 && painted > 50_000,
+            "{compared} {painted}"
+        );
     }
 
     #[test]
