@@ -109,4 +109,34 @@ mod tests {
         assert!((h - 0.0).abs() < 1e-9 || (h - 360.0).abs() < 1e-9, "{h}");
         assert!((pitch - 15.0).abs() < 1e-9 && roll.abs() < 1e-9);
     }
+
+    #[test]
+    fn heading_pitch_and_roll_come_back_from_the_attitude_they_build() {
+        for (h, p, r) in [
+            (0.0, 15.0, 0.0),
+            (37.0, -4.0, 2.5),
+            (200.0, 30.0, -10.0),
+            (359.0, 1.0, 0.3),
+        ] {
+            let (h, p, r): (f64, f64, f64) = (h, p, r);
+            // The contract: enu_from_camera = Rz(90° − heading)·Ry(pitch)·Rx(roll)·C0.
+            let m = rotation(r.to_radians(), p.to_radians(), (90.0 - h).to_radians());
+            let pose = CameraPose {
+                position_enu_m: [0.0; 3],
+                enu_from_camera: mul(&m, &VEHICLE_FROM_OPTICAL_ZERO),
+            };
+            let (h2, p2, r2) = heading_pitch_roll_deg(&pose);
+            assert!((h2 - h).abs() < 1e-9 && (p2 - p).abs() < 1e-9 && (r2 - r).abs() < 1e-9);
+            // The optical axis points along the heading, pitched down by `pitch`.
+            let z = [0, 1, 2].map(|i| pose.enu_from_camera[i][2]);
+            let (hr, pr) = (h.to_radians(), p.to_radians());
+            let want = [hr.sin() * pr.cos(), hr.cos() * pr.cos(), -pr.sin()];
+            for k in 0..3 {
+                assert!(
+                    (z[k] - want[k]).abs() < 1e-12,
+                    "{h} {p} {r}: {z:?} vs {want:?}"
+                );
+            }
+        }
+    }
 }
