@@ -330,17 +330,16 @@ impl CameraRig {
             .map(|st| (st, self.lowest_underside(st)))
             .collect();
         let walls = !structures.is_empty() || self.layouts.iter().any(|l| !l.walls.is_empty());
-        // The road's steepest elevation seen from the camera (knots beyond 2 m; 0.01 of
-        // margin covers the wheel-path profiles and the border-to-lane offset).
+        // The road's steepest elevation seen from the camera (knots beyond 2 m; 5 cm of
+        // height margin covers the wheel-path profiles, far beyond their few mm).
         let max_road_tan = strip
             .knots
             .iter()
             .filter_map(|kn| {
                 let dist = (kn.east_m - p[0]).hypot(kn.north_m - p[1]);
-                (dist > 2.0).then(|| (kn.up_m - p[2]) / dist)
+                (dist > 2.0).then(|| (kn.up_m + 0.05 - p[2]) / dist)
             })
-            .fold(f64::NEG_INFINITY, f64::max)
-            + 0.01;
+            .fold(f64::NEG_INFINITY, f64::max);
         Ok(View {
             rig: self,
             pose,
