@@ -25,6 +25,7 @@ mod jpeg;
 pub mod pose;
 mod render;
 mod road;
+mod solids;
 pub mod spec;
 mod texture;
 
