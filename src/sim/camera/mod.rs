@@ -1,5 +1,5 @@
 //! The emulated camera: what a forward/down-looking pinhole camera on the vehicle sees of
-//! the scene, rendered by ray casting ([`render`]) and encoded as JPEG ([`jpeg`]).
+//! the scene, rendered by ray casting (`render`) and encoded as JPEG (`jpeg`).
 //!
 //! A scene opts in with a `[camera]` table ([`CameraSpec`]); [`CameraRig`] then renders
 //! the view at any emulator time:
@@ -21,12 +21,13 @@
 //! the route), globally and instantly (no rolling shutter, no motion blur, no noise): the
 //! same time always gives the same bytes.
 
-pub mod jpeg;
+mod jpeg;
 pub mod pose;
-pub mod render;
-pub mod road;
+mod render;
+mod road;
+mod solids;
 pub mod spec;
-pub mod texture;
+mod texture;
 
 use std::sync::Arc;
 
@@ -216,16 +217,25 @@ impl CameraRig {
     }
 
     /// Frame at `t_s` as a JPEG image (baseline, quality [`JPEG_QUALITY`]).
+    ///
+    /// `t_s` counts from the survey start and lies within the route's duration (a live
+    /// server looping the route passes the time modulo it); outside, [`CameraError::Time`].
     pub fn frame_jpeg(&self, t_s: f64) -> Result<Vec<u8>, CameraError> {
         let rgb = self.frame_rgb(t_s)?;
-        jpeg::encode(&rgb, self.spec.width_px, self.spec.height_px, JPEG_QUALITY).map_err(
-            |source| CameraError::Encode {
+        self.encode(t_s, &rgb)
+    }
+
+    /// A frame of [`CameraRig::frame_rgb`] (rendered at `t_s`) as JPEG, as
+    /// [`CameraRig::frame_jpeg`] encodes it: for pipelines that encode on another thread.
+    pub fn encode(&self, t_s: f64, rgb: &[u8]) -> Result<Vec<u8>, CameraError> {
+        jpeg::encode(rgb, self.spec.width_px, self.spec.height_px, JPEG_QUALITY).map_err(|source| {
+            CameraError::Encode {
                 t_s,
                 width_px: self.spec.width_px,
                 height_px: self.spec.height_px,
                 source: Box::new(source),
-            },
-        )
+            }
+        })
     }
 
     /// What the ray through pixel `(x, y)` (pixel centres at integer coordinates, OpenCV's
@@ -241,9 +251,8 @@ impl CameraRig {
         camera_truth(&self.model, &self.spec)
     }
 
-    /// Lowest any part of `st` hangs over the road (a bound for the ray march), m.
-    fn lowest_underside(&self, st: &Structure) -> f64 {
-        let mut z = f64::INFINITY;
+    /// How low `st` hangs over the road (bounds for the ray march under it).
+    fn lowest_underside(&self, st: &Structure) -> render::Floor {
         let extent = self
             .layouts
             .iter()
@@ -251,34 +260,34 @@ impl CameraRig {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |a, b| {
                 (a.0.min(b.0), a.1.max(b.1))
             });
-        for i in 0..=32 {
-            let u = extent.0 + (extent.1 - extent.0) * f64::from(i) / 32.0;
-            if let Some(b) = st.base(u) {
-                z = z.min(b);
-            }
-        }
+        let base = (0..=32)
+            .filter_map(|i| st.base(extent.0 + (extent.1 - extent.0) * f64::from(i) / 32.0))
+            .fold(f64::INFINITY, f64::min);
+        let mut features = f64::INFINITY;
         if let Some(l) = &st.lights {
-            z = z.min(l.bottom_m);
+            features = features.min(l.bottom_m);
         }
         for g in &st.girders {
-            z = z.min(g.bottom_m);
+            features = features.min(g.bottom_m);
         }
         for p in &st.poles {
-            z = z.min(p.bottom_m);
+            features = features.min(p.bottom_m);
         }
         for b in &st.bulges {
-            z = z.min(b.bottom_m);
+            features = features.min(b.bottom_m);
         }
         if let Some(cb) = &st.cross_beams {
             for p in &cb.bottom {
-                z = z.min(p[1]);
+                features = features.min(p[1]);
             }
         }
-        let camber = st.camber_m.min(0.0);
-        if z.is_finite() {
-            z + camber - 0.05
-        } else {
-            0.0
+        // A cambered underside dips by up to camber_m (when negative); 5 cm of margin.
+        let camber = st.camber_m.min(0.0) - 0.05;
+        let all = base.min(features);
+        render::Floor {
+            all: if all.is_finite() { all + camber } else { 0.0 },
+            features: features + camber,
+            camber_m: camber,
         }
     }
 
@@ -313,7 +322,7 @@ impl CameraRig {
                 up_m: p[2],
             });
         let camera_z_m = p[2] - strip.ground_up_m(&self.model.ground, &camera);
-        let structures: Vec<(&Structure, f64)> = self
+        let structures: Vec<(&Structure, render::Floor)> = self
             .model
             .scene
             .structures
@@ -322,6 +331,16 @@ impl CameraRig {
             .map(|st| (st, self.lowest_underside(st)))
             .collect();
         let walls = !structures.is_empty() || self.layouts.iter().any(|l| !l.walls.is_empty());
+        // The road's steepest elevation seen from the camera (knots beyond 2 m; 5 cm of
+        // height margin covers the wheel-path profiles, far beyond their few mm).
+        let max_road_tan = strip
+            .knots
+            .iter()
+            .filter_map(|kn| {
+                let dist = (kn.east_m - p[0]).hypot(kn.north_m - p[1]);
+                (dist > 2.0).then(|| (kn.up_m + 0.05 - p[2]) / dist)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
         Ok(View {
             rig: self,
             pose,
@@ -329,6 +348,7 @@ impl CameraRig {
             camera,
             camera_z_m,
             walls,
+            max_road_tan,
             structures,
         })
     }
