@@ -22,6 +22,7 @@
 //! same time always gives the same bytes.
 
 mod jpeg;
+mod num;
 pub mod pose;
 mod render;
 mod road;

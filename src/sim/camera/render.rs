@@ -127,7 +127,7 @@ fn overlap(a: f64, b: f64, lo: f64, hi: f64) -> f64 {
 
 /// Painted length of a dash pattern (dash `d`, period `p`, starting at 0) over `[0, x]`.
 fn dashed_length(x: f64, d: f64, p: f64) -> f64 {
-    let n = (x / p).floor();
+    let n = super::num::floor(x / p);
     n * d + (x - n * p).clamp(0.0, d)
 }
 
@@ -264,8 +264,10 @@ impl View<'_> {
         let h = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
         let cos_phi = ((d[0] * kn.te + d[1] * kn.tn) / h).abs();
         let sin_phi = (1.0 - cos_phi * cos_phi).max(0.0).sqrt();
-        let w_s = (along * cos_phi).hypot(across * sin_phi).max(1e-4);
-        let w_u = (along * sin_phi).hypot(across * cos_phi).max(1e-4);
+        // √(a² + b²), not `hypot` (a libm call; these are metres, far from overflow).
+        let norm = |a: f64, b: f64| (a * a + b * b).sqrt();
+        let w_s = norm(along * cos_phi, across * sin_phi).max(1e-4);
+        let w_u = norm(along * sin_phi, across * cos_phi).max(1e-4);
         let p = self.point(d, t);
         let (lo, hi) = layout.extent_m;
         if r.u_m < lo || r.u_m > hi {
@@ -348,6 +350,9 @@ impl View<'_> {
         apply(&self.pose.enu_from_camera, [v[0] / n, v[1] / n, v[2] / n])
     }
 
+    /// Rows of the image a core renders at a time.
+    const ROWS_PER_TASK: usize = 4;
+
     /// The whole image, RGB8 row-major.
     pub fn render(&self) -> Vec<u8> {
         let (w, h) = (
@@ -356,15 +361,21 @@ impl View<'_> {
         );
         let lut = &self.rig.gamma;
         let mut out = vec![0u8; w * h * 3];
-        out.par_chunks_mut(w * 3).enumerate().for_each(|(y, row)| {
-            let mut hint = self.camera.k;
-            for (x, px) in row.chunks_exact_mut(3).enumerate() {
-                let hit = self.cast(self.ray(x as f64, y as f64), &mut hint);
-                for (o, c) in px.iter_mut().zip(hit.rgb) {
-                    *o = lut.encode(c);
+        // Rows cost very unequally (sky above the horizon, the road's texture below): in
+        // pieces of a few rows every core keeps busy to the end (rayon would otherwise split
+        // the image into about as many pieces as cores, and one core waits for the other).
+        out.par_chunks_mut(w * 3)
+            .with_max_len(Self::ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(y, row)| {
+                let mut hint = self.camera.k;
+                for (x, px) in row.chunks_exact_mut(3).enumerate() {
+                    let hit = self.cast(self.ray(x as f64, y as f64), &mut hint);
+                    for (o, c) in px.iter_mut().zip(hit.rgb) {
+                        *o = lut.encode(c);
+                    }
                 }
-            }
-        });
+            });
         out
     }
 }

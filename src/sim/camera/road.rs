@@ -113,7 +113,7 @@ impl Strip {
             let kn = self.knots.get(k)?;
             let (de, dn) = (east_m - kn.east_m, north_m - kn.north_m);
             let a = de * kn.te + dn * kn.tn;
-            let step = (a / KNOT_SPACING_M).round();
+            let step = super::num::round(a / KNOT_SPACING_M);
             let next = (k as f64 + step).clamp(0.0, last as f64) as usize;
             if next == k {
                 return Some(RoadPoint {

@@ -31,7 +31,9 @@ fn lattice(i: i64, j: i64, layer: u64) -> f64 {
     h ^= h >> 15;
     h = h.wrapping_mul(0x846C_A68B);
     h ^= h >> 16;
-    f64::from(h) / f64::from(u32::MAX) * 2.0 - 1.0
+    // × 2/(2³² − 1), not ÷: a multiplication, where a division would cost a fifth of a pixel.
+    const TO_UNIT: f64 = 2.0 / u32::MAX as f64;
+    f64::from(h) * TO_UNIT - 1.0
 }
 
 /// Quintic fade 6t⁵ − 15t⁴ + 10t³ (Perlin 2002, "Improving noise"): C² across cells.
@@ -41,7 +43,7 @@ fn fade(t: f64) -> f64 {
 
 /// Value noise in [−1, 1] at `(x, y)` in lattice units.
 pub fn value_noise(x: f64, y: f64, layer: u64) -> f64 {
-    let (fx, fy) = (x.floor(), y.floor());
+    let (fx, fy) = (super::num::floor(x), super::num::floor(y));
     let (i, j) = (fx as i64, fy as i64);
     let (tx, ty) = (fade(x - fx), fade(y - fy));
     let a = lattice(i, j, layer);
@@ -72,16 +74,25 @@ pub fn fractal(
     // Octaves that fall out still count in the norm: filtered noise loses contrast.
     let norm = (1.0 - OCTAVE_GAIN.powi(octaves as i32)) / (1.0 - OCTAVE_GAIN);
     let mut sum = 0.0;
+    // Per pixel, multiplications by the reciprocals rather than a division per octave (the
+    // wavelengths halve: their reciprocals double exactly).
+    let per_footprint = 1.0 / footprint_m.max(1e-6);
     let mut wavelength = coarsest_m;
+    let mut per_wavelength = 1.0 / coarsest_m;
     let mut amplitude = 1.0;
     for k in 0..octaves {
-        let w = smoothstep(FADE_FROM, FADE_TO, wavelength / footprint_m.max(1e-6));
+        let w = smoothstep(FADE_FROM, FADE_TO, wavelength * per_footprint);
         if w <= 0.0 {
             break;
         }
-        let n = value_noise(x_m / wavelength, y_m / wavelength, layer + u64::from(k));
+        let n = value_noise(
+            x_m * per_wavelength,
+            y_m * per_wavelength,
+            layer + u64::from(k),
+        );
         sum += w * amplitude * n;
-        wavelength /= 2.0;
+        wavelength *= 0.5;
+        per_wavelength *= 2.0;
         amplitude *= OCTAVE_GAIN;
     }
     if norm > 0.0 {

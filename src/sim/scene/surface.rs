@@ -222,7 +222,8 @@ impl WheelPaths {
     /// Height of a path at chainage `s_m`, mm (linear between samples).
     pub fn height_mm(path: &[f64], s_m: f64) -> f64 {
         let x = (s_m / INTERVAL_M).max(0.0);
-        let i = x.floor() as usize;
+        // x ≥ 0 (NaN → 0): truncation is the floor, without libm's call.
+        let i = x as usize;
         let t = x - i as f64;
         match (path.get(i), path.get(i + 1)) {
             (Some(a), Some(b)) => a + t * (b - a),
