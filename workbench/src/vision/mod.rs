@@ -8,6 +8,7 @@
 //! four estimators; [`pose`] recovers R, t from F and K; [`odometry`] chains poses of frames.
 
 pub mod consensus;
+pub mod essential;
 pub mod features;
 pub mod fundamental;
 pub mod matching;
