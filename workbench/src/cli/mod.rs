@@ -15,6 +15,7 @@ mod road;
 mod run_args;
 mod view;
 mod vo;
+mod vo_run;
 
 use std::process::ExitCode;
 
@@ -52,7 +53,7 @@ pub enum Command {
     Nav(nav::Args),
     /// Export a run: GeoJSON and KML maps, ERD wheel-path profiles, LAS point cloud.
     Export(export::Args),
-    /// Visual odometry of a folder of frames (unit steps): trajectory CSV and JSON.
+    /// Visual odometry of a run's camera (scaled by the odometer) or a folder of frames.
     Vo(vo::Args),
     /// The run in an interactive 3D window: point cloud, trajectory, lane minima.
     View(view::Args),

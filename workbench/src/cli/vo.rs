@@ -1,6 +1,7 @@
-//! `roadscan-workbench vo FRAMES_DIR --calib FILE`: monocular visual odometry of a folder of
-//! frames — ORB matches of consecutive frames, robust F, relative pose (E, cheirality,
-//! refinement), chained with unit steps into a trajectory (docs/visual-odometry.md).
+//! `roadscan-workbench vo RUN | FRAMES_DIR`: monocular visual odometry — ORB matches of
+//! consecutive frames, robust E (5-point) or F (7-point), relative pose (cheirality,
+//! refinement), chained: of a run's camera scaled by its odometer into east/north/up
+//! (`super::vo_run`), of a folder of frames with unit steps (docs/visual-odometry.md).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -14,43 +15,62 @@ use roadscan_workbench::vision::matching::{
     correspondences, match_descriptors, MatchConfig, LOWE_RATIO,
 };
 use roadscan_workbench::vision::methods::Method;
-use roadscan_workbench::vision::odometry::{chain, relative_pose, Intrinsics, Step, ATTEMPTS};
+use roadscan_workbench::vision::odometry::{
+    chain, relative_pose, Intrinsics, Solver, Step, ATTEMPTS,
+};
 use roadscan_workbench::vision::pose::rotation_angle_deg;
 
 const AFTER_HELP: &str = "\
-Frames: the folder's .png files in name order, all taken with the one camera of --calib.
-Calibration (TOML, pixels): fx = 1520.4  fy = 1525.9  cx = 302.3  cy = 246.9
-Trajectory frame: east = x, north = z (view direction), up = −y of the first camera (x right,
-y down, z forward); heading clockwise from north; each step 1 unit long (scale is not
-observable from two views).
+RUN (an .mcap run file): the camera channel /<name> (jpeg), intrinsics and mount from the
+run's calibration cameras.<name>, each step scaled by the odometer's distance between the two
+exposures; CSV time_utc_s,east_m,north_m,up_m,heading_deg of the vehicle origin, east/north
+relative to the first frame, heading of the vehicle clockwise from north (initial heading from
+the GNSS course, else the first view direction = north). Pairs without a usable pose
+(stationary, too few inliers, pure rotation, sideways motion) keep the heading and move by the
+odometer distance; they are counted, the run goes on. Default solver five-point.
+
+FRAMES_DIR: the folder's .png files in name order, all taken with the one camera of --calib
+(TOML, pixels: fx = 1520.4  fy = 1525.9  cx = 302.3  cy = 246.9). CSV frame,time_s,east_m,
+north_m,up_m,heading_deg with east = x, north = z (view direction), up = −y of the first
+camera (x right, y down, z forward), each step 1 unit long (scale is not observable from two
+views); time_s = frame index / --rate. Default solver seven-point.
 
 Exit codes:
   0  trajectory computed (and written)
-  1  bad input: folder, frames or calibration missing or malformed; a frame pair without pose
+  1  bad input: run, folder, frames or calibration missing or malformed (the message names
+     the file and key); fewer than 2 frames; in a folder, a frame pair without pose
   2  usage error
   4  --csv not written: the file exists (use --force) or cannot be created";
 
 #[derive(Debug, clap::Args)]
 #[command(after_help = AFTER_HELP)]
 pub struct Args {
-    /// Folder of frames (PNG, name order).
-    #[arg(value_name = "FRAMES_DIR")]
+    /// A run file (.mcap) with a camera channel, or a folder of frames (PNG, name order).
+    #[arg(value_name = "RUN|FRAMES_DIR")]
     pub frames: PathBuf,
-    /// Camera intrinsics: a TOML file with fx, fy, cx, cy (pixels).
+    /// Folders: camera intrinsics, a TOML file with fx, fy, cx, cy (pixels).
     #[arg(long, value_name = "FILE")]
-    pub calib: PathBuf,
-    /// Trajectory CSV: frame, time_s, east_m, north_m, up_m, heading_deg.
+    pub calib: Option<PathBuf>,
+    /// Runs: the camera (calibration cameras.NAME, topic /NAME); default its only camera.
+    #[arg(long, value_name = "NAME")]
+    pub camera: Option<String>,
+    /// Trajectory CSV: runs time_utc_s, east_m, north_m, up_m, heading_deg; folders frame,
+    /// time_s, east_m, north_m, up_m, heading_deg.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Overwrite an existing --csv file.
     #[arg(long)]
     pub force: bool,
-    /// Frame rate for time_s = frame index / rate, Hz.
+    /// Folders: frame rate for time_s = frame index / rate, Hz.
     #[arg(long, value_name = "HZ", default_value_t = 10.0)]
     pub rate: f64,
-    /// Robust estimator of F.
+    /// Robust estimator (consensus loop) of E or F.
     #[arg(long, value_enum, default_value_t = Method::Pursac)]
     pub method: Method,
+    /// Minimal solver: five-point (E, calibrated) or seven-point (F, then E = KᵀFK).
+    /// Default: five-point for runs, seven-point for folders.
+    #[arg(long, value_enum)]
+    pub solver: Option<Solver>,
     /// Inlier threshold on the Sampson distance, px.
     #[arg(long, value_name = "PX", default_value_t = 1.0)]
     pub threshold: f64,
@@ -147,6 +167,24 @@ fn name(p: &Path) -> String {
 }
 
 pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    if !(args.threshold > 0.0 && args.threshold.is_finite()) {
+        bail!(
+            "--threshold must be a positive number of pixels, got {}",
+            args.threshold
+        );
+    }
+    if !args.frames.is_dir() {
+        return super::vo_run::run(&args);
+    }
+    if args.camera.is_some() {
+        bail!("--camera is for runs; a folder of frames takes --calib");
+    }
+    let Some(calib) = &args.calib else {
+        bail!(
+            "{}: a folder of frames needs --calib FILE (fx, fy, cx, cy)",
+            args.frames.display()
+        );
+    };
     if !(args.rate > 0.0 && args.rate.is_finite()) {
         bail!("--rate must be a positive number of Hz, got {}", args.rate);
     }
@@ -157,7 +195,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         );
     }
     output::ensure_free(args.csv.as_deref(), args.force)?;
-    let calib = read_calib(&args.calib)?;
+    let calib = read_calib(calib)?;
+    let solver = args.solver.unwrap_or(Solver::SevenPoint);
     let k = calib.k();
     let paths = frames(&args.frames)?;
     let cfg = Config {
@@ -178,6 +217,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             &pts,
             Some(&scores),
             &k,
+            solver,
             args.method,
             &cfg,
             args.seed.wrapping_add(i as u64 * ATTEMPTS),
@@ -234,6 +274,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .collect();
         let out = serde_json::json!({
             "method": args.method,
+            "solver": solver,
             "seed": args.seed,
             "frames": paths.len(),
             "steps": per_step,

@@ -275,8 +275,9 @@ fn read_raw(path: &Path) -> Result<Raw, RunSourceError> {
     Ok(raw)
 }
 
-/// Cumulative distance (m) at `t`, linear between readings.
-fn distance_at(d: &[(f64, f64)], t: f64) -> Option<f64> {
+/// Cumulative distance (m) at `t`, linear between readings; `None` outside the readings or
+/// across a gap of more than 1 s.
+pub fn distance_at(d: &[(f64, f64)], t: f64) -> Option<f64> {
     let i = d.partition_point(|x| x.0 < t);
     let (a, b) = (d.get(i.checked_sub(1)?)?, d.get(i)?);
     if b.0 - a.0 > 1.0 {
@@ -399,37 +400,7 @@ pub fn read(path: &Path) -> Result<(NavInput, RunNotes), RunSourceError> {
     fixes.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     fixes.dedup_by(|b, a| b.t_s <= a.t_s);
     notes.first_fix_utc_s = fixes.first().map(|f| f.t_s);
-    // Odometer: one source (the counter line where both are sent), unwrapped, on UTC.
-    let ticks_per_m = calibration.as_ref().and_then(Calibration::ticks_per_m);
-    let odometer = match ticks_per_m {
-        Some(k) if !raw.odo.is_empty() => {
-            let source = if raw.odo.iter().any(|o| o.2 == OdometerSource::CounterLine) {
-                OdometerSource::CounterLine
-            } else {
-                OdometerSource::UbxSingleTick
-            };
-            let fits = raw.clocks.get(&raw.odo_clock);
-            if fits.is_none() {
-                notes.host_timed.push(raw.odo_clock.clone());
-            }
-            let mut unwrap = Unwrapper::default();
-            let mut d: Vec<(f64, f64)> = raw
-                .odo
-                .iter()
-                .filter(|o| o.2 == source)
-                .map(|&(h, ms, src, count)| {
-                    let host = fits
-                        .and_then(|c| c.host_of(ms as f64 * 1e6, h))
-                        .unwrap_or(h as f64);
-                    let n = unwrap.unwrap(u64::from(count), src.modulus());
-                    (to_s(utc_of_host(host)), n as f64 / k)
-                })
-                .collect();
-            d.sort_by(|a, b| a.0.total_cmp(&b.0));
-            speeds(&d)
-        }
-        _ => Vec::new(),
-    };
+    let odometer = speeds(&odometer_distance(&raw, calibration.as_ref(), &mut notes));
     let lever = antenna - imu_at;
     Ok((
         NavInput {
@@ -440,6 +411,93 @@ pub fn read(path: &Path) -> Result<(NavInput, RunNotes), RunSourceError> {
         },
         notes,
     ))
+}
+
+/// The odometer's cumulative distance (UTC s, m), in time order: one source (the counter
+/// line where both are sent), unwrapped, on UTC by the run's clock fits; empty without
+/// readings or without the calibration's ticks per metre.
+fn odometer_distance(
+    raw: &Raw,
+    calibration: Option<&Calibration>,
+    notes: &mut RunNotes,
+) -> Vec<(f64, f64)> {
+    let Some(k) = calibration.and_then(Calibration::ticks_per_m) else {
+        return Vec::new();
+    };
+    if raw.odo.is_empty() {
+        return Vec::new();
+    }
+    let gps = raw.clocks.get(&raw.gps_clock);
+    let utc_of_host = |h: f64| gps.and_then(|c| c.sensor_of(h)).unwrap_or(h);
+    let source = if raw.odo.iter().any(|o| o.2 == OdometerSource::CounterLine) {
+        OdometerSource::CounterLine
+    } else {
+        OdometerSource::UbxSingleTick
+    };
+    let fits = raw.clocks.get(&raw.odo_clock);
+    if fits.is_none() {
+        notes.host_timed.push(raw.odo_clock.clone());
+    }
+    let mut unwrap = Unwrapper::default();
+    let mut d: Vec<(f64, f64)> = raw
+        .odo
+        .iter()
+        .filter(|o| o.2 == source)
+        .map(|&(h, ms, src, count)| {
+            let host = fits
+                .and_then(|c| c.host_of(ms as f64 * 1e6, h))
+                .unwrap_or(h as f64);
+            let n = unwrap.unwrap(u64::from(count), src.modulus());
+            (utc_of_host(host) * 1e-9, n as f64 / k)
+        })
+        .collect();
+    d.sort_by(|a, b| a.0.total_cmp(&b.0));
+    d
+}
+
+/// What a run gives to aid another sensor's track (visual odometry): the odometer's distance
+/// and the GNSS velocity, on UTC, and the run's calibration.
+#[derive(Debug, Clone, Default)]
+pub struct Track {
+    /// Cumulative odometer distance (UTC s, m), time order; see [`distance_at`].
+    pub odometer_m: Vec<(f64, f64)>,
+    /// GNSS velocity over ground from RMC (UTC s, [north, east] m/s), time order.
+    pub gnss_velocity: Vec<(f64, [f64; 2])>,
+    /// The run's calibration record, if it has one.
+    pub calibration: Option<Calibration>,
+    pub notes: RunNotes,
+}
+
+/// Reads the odometer, the GNSS velocity and the calibration of `path` (no IMU needed).
+pub fn read_track(path: &Path) -> Result<Track, RunSourceError> {
+    let raw = read_raw(path)?;
+    let mut notes = RunNotes {
+        decode_failures: raw.failures,
+        ..RunNotes::default()
+    };
+    let calibration =
+        match &raw.calibration {
+            Some(m) => Some(Calibration::from_metadata(m).map_err(|source| {
+                RunSourceError::Calibration {
+                    path: path.into(),
+                    source,
+                }
+            })?),
+            None => None,
+        };
+    notes.utc_clock = raw.clocks.get(&raw.gps_clock).cloned();
+    let odometer_m = odometer_distance(&raw, calibration.as_ref(), &mut notes);
+    let gnss_velocity = raw
+        .rmc
+        .iter()
+        .map(|(&u, &v)| (u as f64 * 1e-9, v))
+        .collect();
+    Ok(Track {
+        odometer_m,
+        gnss_velocity,
+        calibration,
+        notes,
+    })
 }
 
 /// Speeds at [`ODOMETER_RATE_HZ`] from cumulative distances by central differences.

@@ -1,14 +1,131 @@
-//! The one consensus loop of every robust estimator here: a [`Sampler`] proposes, the 7-point
-//! (minimal) or normalised 8-point (non-minimal) solver fits, a [`Scorer`] verifies each
-//! hypothesis on all correspondences, the best is kept, and a [`Refinement`] polishes it.
+//! The one consensus loop of every robust estimator here: a [`Sampler`] proposes, the
+//! minimal solver of the [`Model`] (7-point F, or 5-point E for a calibrated pair) or the
+//! normalised 8-point least squares (non-minimal) fits, a [`Scorer`] verifies each hypothesis
+//! on all correspondences (Sampson distance in pixels of F, for E of F = K2⁻ᵀ E K1⁻¹), the best
+//! is kept, and a [`Refinement`] polishes it.
 //! shared/reference/robust-estimation.md §1 (the loop), §3–4 (PURSAC's final refit).
 
 use nalgebra::Matrix3;
 
+use super::essential::{self, five_point};
 use super::fundamental::{eight_point, sampson_sq, seven_point, Correspondence, Normalisation};
 use super::rng::Rng;
 use super::sampling::{Progress, Sampler, MINIMAL_SAMPLE};
 use super::scoring::Scorer;
+
+/// What the loop estimates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Model {
+    /// The fundamental matrix of an uncalibrated pair: 7-point minimal solver.
+    Fundamental,
+    /// The essential matrix of a pair with known intrinsics: 5-point minimal solver on
+    /// K⁻¹-normalised points (Nistér 2004), hypotheses scored and refined as the F they
+    /// imply; least-squares fits are projected back onto the essential manifold
+    /// (singular values (1, 1, 0), HZ Result 9.17) so every model keeps the known K.
+    Essential {
+        /// Inverse intrinsics of image 1 and image 2.
+        k1_inv: Matrix3<f64>,
+        k2_inv: Matrix3<f64>,
+    },
+}
+
+impl Model {
+    /// The calibrated model of two images with intrinsics `k1`, `k2`; `None` if one is
+    /// singular.
+    #[must_use]
+    pub fn essential(k1: &Matrix3<f64>, k2: &Matrix3<f64>) -> Option<Self> {
+        Some(Self::Essential {
+            k1_inv: k1.try_inverse()?,
+            k2_inv: k2.try_inverse()?,
+        })
+    }
+
+    /// Size of the minimal sample.
+    #[must_use]
+    pub fn sample_size(&self) -> usize {
+        match self {
+            Model::Fundamental => MINIMAL_SAMPLE,
+            Model::Essential { .. } => essential::SAMPLE,
+        }
+    }
+
+    /// F in pixels of E in normalised coordinates: K2⁻ᵀ E K1⁻¹ (HZ eq. 9.12).
+    fn f_of_e(&self, e: &Matrix3<f64>) -> Matrix3<f64> {
+        match self {
+            Model::Fundamental => *e,
+            Model::Essential { k1_inv, k2_inv } => k2_inv.transpose() * e * k1_inv,
+        }
+    }
+
+    /// A least-squares F (pixels) made consistent with the model: for E, K2ᵀ F K1 with its
+    /// two non-zero singular values averaged and the third set to 0, mapped back.
+    fn constrain(&self, f: Matrix3<f64>) -> Option<Matrix3<f64>> {
+        match self {
+            Model::Fundamental => Some(f),
+            Model::Essential { k1_inv, k2_inv } => {
+                let k1 = k1_inv.try_inverse()?;
+                let k2 = k2_inv.try_inverse()?;
+                let e = super::pose::essential_from_fundamental(&f, &k1, &k2)?;
+                Some(self.f_of_e(&e))
+            }
+        }
+    }
+
+    /// Minimal-sample hypotheses, F in pixels.
+    fn minimal(
+        &self,
+        npts: &[Correspondence],
+        kpts: &[Correspondence],
+        norm: &Normalisation,
+        sample: &[usize],
+    ) -> Vec<Matrix3<f64>> {
+        match self {
+            Model::Fundamental => match <&[usize; MINIMAL_SAMPLE]>::try_from(sample) {
+                Ok(seven) => seven_point(npts, seven)
+                    .into_iter()
+                    .map(|f| norm.denormalise(&f))
+                    .collect(),
+                Err(_) => Vec::new(),
+            },
+            Model::Essential { .. } => {
+                let mut five = [[0.0; 4]; essential::SAMPLE];
+                for (slot, &i) in five.iter_mut().zip(sample) {
+                    let Some(p) = kpts.get(i) else {
+                        return Vec::new();
+                    };
+                    *slot = *p;
+                }
+                five_point(&five).iter().map(|e| self.f_of_e(e)).collect()
+            }
+        }
+    }
+
+    /// `pts` in the coordinates of the minimal solver: K⁻¹-normalised for E, unchanged for F.
+    fn solver_points(&self, pts: &[Correspondence]) -> Vec<Correspondence> {
+        match self {
+            Model::Fundamental => Vec::new(),
+            Model::Essential { k1_inv, k2_inv } => pts
+                .iter()
+                .map(|p| {
+                    let a = k1_inv * nalgebra::Vector3::new(p[0], p[1], 1.0);
+                    let b = k2_inv * nalgebra::Vector3::new(p[2], p[3], 1.0);
+                    [a.x / a.z, a.y / a.z, b.x / b.z, b.y / b.z]
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Weighted normalised 8-point fit on `idx`, in pixels, constrained to `model`.
+fn least_squares(
+    model: &Model,
+    npts: &[Correspondence],
+    norm: &Normalisation,
+    idx: &[usize],
+    w: Option<&[f64]>,
+) -> Option<Matrix3<f64>> {
+    model.constrain(norm.denormalise(&eight_point(npts, idx, w)?))
+}
 
 /// Loop settings.
 #[derive(Debug, Clone, Copy)]
@@ -62,17 +179,18 @@ pub struct Estimate {
 /// Why no estimate came out.
 #[derive(Debug, thiserror::Error, PartialEq, Eq)]
 pub enum ConsensusError {
-    #[error("{found} correspondences; F needs at least {MINIMAL_SAMPLE}")]
-    TooFew { found: usize },
+    #[error("{found} correspondences; the model needs at least {needed}")]
+    TooFew { found: usize, needed: usize },
     #[error(
         "no hypothesis from {iterations} samples of {points} correspondences (degenerate data)"
     )]
     NoModel { iterations: usize, points: usize },
 }
 
-/// Runs the loop on `pts` (pixels).
+/// Runs the loop on `pts` (pixels) for `model`.
 pub fn estimate(
     pts: &[Correspondence],
+    model: &Model,
     sampler: &mut dyn Sampler,
     scorer: &dyn Scorer,
     refinement: Refinement,
@@ -80,11 +198,13 @@ pub fn estimate(
     rng: &mut Rng,
 ) -> Result<Estimate, ConsensusError> {
     let n = pts.len();
-    if n < MINIMAL_SAMPLE {
-        return Err(ConsensusError::TooFew { found: n });
+    let needed = model.sample_size();
+    if n < needed {
+        return Err(ConsensusError::TooFew { found: n, needed });
     }
     let norm = Normalisation::of(pts);
     let npts = norm.apply(pts);
+    let kpts = model.solver_points(pts);
     let t_sq = cfg.threshold_px * cfg.threshold_px;
     let mut residuals = vec![0.0; n];
     let mut lo_residuals = vec![0.0; n];
@@ -103,12 +223,14 @@ pub fn estimate(
         }
         sampler.draw(&progress, rng, &mut sample);
         iterations += 1;
-        let hypotheses = match <&[usize; MINIMAL_SAMPLE]>::try_from(sample.as_slice()) {
-            Ok(seven) => seven_point(&npts, seven),
-            Err(_) => eight_point(&npts, &sample, None).into_iter().collect(),
+        let hypotheses = if sample.len() == model.sample_size() {
+            model.minimal(&npts, &kpts, &norm, &sample)
+        } else {
+            least_squares(model, &npts, &norm, &sample, None)
+                .into_iter()
+                .collect()
         };
-        for f_hat in hypotheses {
-            let f = norm.denormalise(&f_hat);
+        for f in hypotheses {
             let to_beat = best.map_or(f64::NEG_INFINITY, |b| b.0);
             let Some(score) = scorer.score(&f, pts, t_sq, to_beat, &mut residuals) else {
                 continue;
@@ -116,7 +238,7 @@ pub fn estimate(
             if score > to_beat {
                 let (mut score, mut f) = (score, f);
                 if refinement == Refinement::Iterative && sampler.local_optimisation(iterations) {
-                    if let Some(lo) = shrinking_least_squares(pts, &npts, &norm, &f, t_sq) {
+                    if let Some(lo) = shrinking_least_squares(model, pts, &npts, &norm, &f, t_sq) {
                         if let Some(s) = scorer.score(&lo, pts, t_sq, score, &mut lo_residuals) {
                             if s > score {
                                 (score, f) = (s, lo);
@@ -141,7 +263,16 @@ pub fn estimate(
             points: n,
         });
     };
-    let f = refine(pts, &npts, &norm, scorer, refinement, t_sq, (score, f));
+    let f = refine(
+        model,
+        pts,
+        &npts,
+        &norm,
+        scorer,
+        refinement,
+        t_sq,
+        (score, f),
+    );
     let inliers = (0..n).filter(|&i| sampson_sq(&f, &pts[i]) < t_sq).collect();
     let norm_f = f.norm();
     Ok(Estimate {
@@ -154,7 +285,9 @@ pub fn estimate(
 /// Least-squares polish of the best hypothesis; a step is kept only if the scorer rates it
 /// higher (so the refinement optimises what the loop optimised, and runs that stopped near
 /// different optima of the same geometry end at the same one).
+#[allow(clippy::too_many_arguments)]
 fn refine(
+    model: &Model,
     pts: &[Correspondence],
     npts: &[Correspondence],
     norm: &Normalisation,
@@ -170,8 +303,7 @@ fn refine(
                 .filter(|&i| sampson_sq(&start_f, &pts[i]) < t_sq)
                 .collect();
             let mut residuals = vec![0.0; pts.len()];
-            eight_point(npts, &inliers, None)
-                .map(|f_hat| norm.denormalise(&f_hat))
+            least_squares(model, npts, norm, &inliers, None)
                 .filter(|f| {
                     scorer
                         .score(f, pts, t_sq, f64::NEG_INFINITY, &mut residuals)
@@ -191,7 +323,7 @@ fn refine(
             // Start from the LO step's widened basin, so runs that stopped near different
             // local optima of the same geometry end at the same one.
             let mut current =
-                shrinking_least_squares(pts, npts, norm, &start_f, t_sq).unwrap_or(start_f);
+                shrinking_least_squares(model, pts, npts, norm, &start_f, t_sq).unwrap_or(start_f);
             for _ in 0..REFINE_ROUNDS {
                 let (mut idx, mut w) = (Vec::new(), Vec::new());
                 for (i, p) in pts.iter().enumerate() {
@@ -204,10 +336,10 @@ fn refine(
                         w.push(sampson_weight(&current, p) * b);
                     }
                 }
-                let Some(f_hat) = eight_point(npts, &idx, Some(&w)) else {
+                let Some(f) = least_squares(model, npts, norm, &idx, Some(&w)) else {
                     break;
                 };
-                current = norm.denormalise(&f_hat);
+                current = f;
                 let c = cost(&current);
                 if c < best_cost {
                     best_cost = c;
@@ -229,6 +361,7 @@ const LO_THRESHOLD_STEPS: [f64; 4] = [3.0, 2.0, 1.5, 1.0];
 
 /// The LO step: Sampson-weighted least squares on the points within a shrinking threshold.
 fn shrinking_least_squares(
+    model: &Model,
     pts: &[Correspondence],
     npts: &[Correspondence],
     norm: &Normalisation,
@@ -248,7 +381,7 @@ fn shrinking_least_squares(
                 w.push(sampson_weight(&current, p));
             }
         }
-        current = norm.denormalise(&eight_point(npts, &idx, Some(&w))?);
+        current = least_squares(model, npts, norm, &idx, Some(&w))?;
     }
     Some(current)
 }

@@ -55,6 +55,16 @@ pub fn read_gray(path: &Path) -> Result<Gray, FeatureError> {
     })
 }
 
+/// Decodes one JPEG image (ITU-T T.81, a camera channel's message) as 8-bit luma.
+pub fn jpeg_gray(bytes: &[u8]) -> Result<Gray, image::ImageError> {
+    let luma = image::load_from_memory_with_format(bytes, image::ImageFormat::Jpeg)?.to_luma8();
+    Ok(Gray {
+        width: luma.width(),
+        height: luma.height(),
+        pixels: luma.into_raw(),
+    })
+}
+
 /// Up to `n` ORB features of `img`.
 pub fn orb(img: &Gray, n: usize) -> Result<Features, FeatureError> {
     let err = |e: &dyn std::fmt::Display| FeatureError::Orb {

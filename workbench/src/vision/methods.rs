@@ -1,7 +1,7 @@
 //! The four robust estimators of F, each a sampler/scorer pair in the one consensus loop
 //! (robust-estimation.md §2, §4; TH Table 5.2's RO/MO and RP).
 
-use super::consensus::{estimate, Config, ConsensusError, Estimate, Refinement};
+use super::consensus::{estimate, Config, ConsensusError, Estimate, Model, Refinement};
 use super::fundamental::Correspondence;
 use super::rng::Rng;
 use super::sampling::{Prosac, Pursac, PursacParams, Uniform};
@@ -84,6 +84,20 @@ pub fn estimate_fundamental(
     cfg: &Config,
     seed: u64,
 ) -> Result<Estimate, ConsensusError> {
+    estimate_model(pts, scores, &Model::Fundamental, method, cfg, seed)
+}
+
+/// Estimates `model` (F, or E of a calibrated pair, returned as the F in pixels it implies)
+/// from `pts` (pixels) with `method`, as [`estimate_fundamental`].
+pub fn estimate_model(
+    pts: &[Correspondence],
+    scores: Option<&[f64]>,
+    model: &Model,
+    method: Method,
+    cfg: &Config,
+    seed: u64,
+) -> Result<Estimate, ConsensusError> {
+    let m = model.sample_size();
     let mut rng = Rng::seeded(seed);
     let extent = extent_px(pts);
     // PS β: chance that a wrong F has a random correspondence within the threshold — the
@@ -92,7 +106,8 @@ pub fn estimate_fundamental(
     match method {
         Method::Ransac => estimate(
             pts,
-            &mut Uniform::new(pts.len()),
+            model,
+            &mut Uniform::new(pts.len(), m),
             &InlierCount,
             Refinement::Refit,
             cfg,
@@ -100,7 +115,8 @@ pub fn estimate_fundamental(
         ),
         Method::Mlesac => estimate(
             pts,
-            &mut Uniform::new(pts.len()),
+            model,
+            &mut Uniform::new(pts.len(), m),
             &Mlesac { window_px: extent },
             Refinement::Refit,
             cfg,
@@ -110,7 +126,8 @@ pub fn estimate_fundamental(
             let order = ranked(scores, pts.len(), &mut rng);
             estimate(
                 pts,
-                &mut Prosac::new(order, beta),
+                model,
+                &mut Prosac::new(order, beta, m),
                 &InlierCount,
                 Refinement::Refit,
                 cfg,
@@ -122,7 +139,8 @@ pub fn estimate_fundamental(
             let params = PursacParams::for_threshold(cfg.threshold_px);
             estimate(
                 pts,
-                &mut Pursac::new(&order, pts, params, beta),
+                model,
+                &mut Pursac::new(&order, pts, params, beta, m),
                 &InlierCount,
                 Refinement::Iterative,
                 cfg,

@@ -11,9 +11,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::consensus::{Config, ConsensusError};
+use super::consensus::{Config, ConsensusError, Model};
 use super::fundamental::{sampson_sq, Correspondence};
-use super::methods::{estimate_fundamental, Method};
+use super::methods::{estimate_model, Method};
 use super::pose::{
     essential_from_fundamental, fundamental_of_pose, recover_pose, refine_pose, Pose,
 };
@@ -33,6 +33,17 @@ impl Intrinsics {
     pub fn k(&self) -> Matrix3<f64> {
         Matrix3::new(self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0)
     }
+}
+
+/// The minimal solver of the relative pose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Solver {
+    /// 5-point essential matrix on K-normalised points (Nistér 2004): uses the known K in
+    /// every hypothesis.
+    FivePoint,
+    /// 7-point fundamental matrix, then E = KᵀFK.
+    SevenPoint,
 }
 
 /// Why a frame pair gave no pose.
@@ -68,12 +79,14 @@ pub struct Step {
 pub const ATTEMPTS: u64 = 5;
 
 /// The relative pose of two frames from their correspondences `pts` (pixels) and `scores`
-/// (higher = better), both frames with intrinsics `k`: of [`ATTEMPTS`] robust F estimates,
-/// the refined pose with the most correspondences within `cfg.threshold_px` of its own F.
+/// (higher = better), both frames with intrinsics `k`: of [`ATTEMPTS`] robust estimates (E
+/// or F by `solver`), the refined pose with the most correspondences within
+/// `cfg.threshold_px` of its own F.
 pub fn relative_pose(
     pts: &[Correspondence],
     scores: Option<&[f64]>,
     k: &Matrix3<f64>,
+    solver: Solver,
     method: Method,
     cfg: &Config,
     seed: u64,
@@ -82,7 +95,7 @@ pub fn relative_pose(
     let mut best: Option<Step> = None;
     let mut last_err = OdometryError::Degenerate;
     for a in 0..ATTEMPTS {
-        let step = match one_pose(pts, scores, k, method, cfg, seed.wrapping_add(a)) {
+        let step = match one_pose(pts, scores, k, solver, method, cfg, seed.wrapping_add(a)) {
             Ok(s) => s,
             Err(e) => {
                 last_err = e;
@@ -104,11 +117,16 @@ fn one_pose(
     pts: &[Correspondence],
     scores: Option<&[f64]>,
     k: &Matrix3<f64>,
+    solver: Solver,
     method: Method,
     cfg: &Config,
     seed: u64,
 ) -> Result<Step, OdometryError> {
-    let est = estimate_fundamental(pts, scores, method, cfg, seed)?;
+    let model = match solver {
+        Solver::FivePoint => Model::essential(k, k).ok_or(OdometryError::Degenerate)?,
+        Solver::SevenPoint => Model::Fundamental,
+    };
+    let est = estimate_model(pts, scores, &model, method, cfg, seed)?;
     let e = essential_from_fundamental(&est.f, k, k).ok_or(OdometryError::Degenerate)?;
     let (pose, in_front) =
         recover_pose(&e, k, k, pts, &est.inliers).ok_or(OdometryError::Degenerate)?;

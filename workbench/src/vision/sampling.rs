@@ -8,6 +8,10 @@ use super::rng::Rng;
 /// The minimal sample of the fundamental matrix (7-point solver).
 pub const MINIMAL_SAMPLE: usize = 7;
 
+/// The smallest non-minimal sample: the normalised 8-point least squares needs 8
+/// correspondences whatever the model (HZ §11.1).
+pub const LEAST_SQUARES_SAMPLE: usize = 8;
+
 /// PROSAC's T_N: the number of samples after which it has drawn as many from the whole set as
 /// RANSAC would (Chum & Matas 2005 §2.2; OpenCV `USAC_PROSAC` uses 200 000, [CV]).
 pub const PROSAC_T_N: f64 = 200_000.0;
@@ -27,8 +31,8 @@ pub struct Progress<'a> {
 
 /// A sampler: draws the correspondences of the next hypothesis and says when to stop.
 pub trait Sampler {
-    /// Fills `sample` with distinct indices: [`MINIMAL_SAMPLE`] for the 7-point solver, more
-    /// for a least-squares fit.
+    /// Fills `sample` with distinct indices: the minimal sample of the model's solver (7 for F,
+    /// 5 for E), at least [`LEAST_SQUARES_SAMPLE`] for a least-squares fit.
     fn draw(&mut self, progress: &Progress<'_>, rng: &mut Rng, sample: &mut Vec<usize>);
     /// True once another sample is unlikely to find a better hypothesis, with `confidence`.
     fn done(&self, progress: &Progress<'_>, confidence: f64) -> bool;
@@ -70,13 +74,17 @@ fn distinct_from(base: &[usize], k: usize, rng: &mut Rng, out: &mut Vec<usize>) 
 #[derive(Debug, Clone)]
 pub struct Uniform {
     all: Vec<usize>,
+    /// Minimal sample size.
+    m: usize,
 }
 
 impl Uniform {
+    /// Samples of `m` from `n` correspondences.
     #[must_use]
-    pub fn new(n: usize) -> Self {
+    pub fn new(n: usize, m: usize) -> Self {
         Self {
             all: (0..n).collect(),
+            m,
         }
     }
 }
@@ -84,12 +92,12 @@ impl Uniform {
 impl Sampler for Uniform {
     fn draw(&mut self, _: &Progress<'_>, rng: &mut Rng, sample: &mut Vec<usize>) {
         sample.clear();
-        distinct_from(&self.all, MINIMAL_SAMPLE, rng, sample);
+        distinct_from(&self.all, self.m, rng, sample);
     }
 
     fn done(&self, progress: &Progress<'_>, confidence: f64) -> bool {
         let w = progress.best_inliers.len() as f64 / self.all.len().max(1) as f64;
-        progress.iteration as f64 >= iterations_needed(w, MINIMAL_SAMPLE, confidence)
+        progress.iteration as f64 >= iterations_needed(w, self.m, confidence)
     }
 }
 
@@ -112,14 +120,15 @@ pub struct Progressive {
     prefix_inliers: Vec<usize>,
     /// Probability that an outlier supports a wrong model (PS β).
     beta: f64,
+    /// Minimal sample size.
+    m: usize,
 }
 
 impl Progressive {
     /// `ranked`: indices best first; `beta`: chance that a wrong model is supported by a
-    /// random correspondence.
+    /// random correspondence; `m`: minimal sample size.
     #[must_use]
-    pub fn new(ranked: Vec<usize>, beta: f64) -> Self {
-        let m = MINIMAL_SAMPLE;
+    pub fn new(ranked: Vec<usize>, beta: f64, m: usize) -> Self {
         let big_n = ranked.len();
         let mut t_n = PROSAC_T_N;
         for i in 0..m {
@@ -133,6 +142,7 @@ impl Progressive {
             t_n,
             t_n_prime: 1,
             beta,
+            m,
         }
     }
 
@@ -144,7 +154,7 @@ impl Progressive {
         sample: &mut Vec<usize>,
         spread: Option<(&[[f64; 2]], f64)>,
     ) {
-        let m = MINIMAL_SAMPLE;
+        let m = self.m;
         let big_n = self.ranked.len();
         self.t += 1;
         if self.t == self.t_n_prime && self.n < big_n {
@@ -173,7 +183,7 @@ impl Progressive {
     /// PS §2.2: stop once eq. (2.1) holds for the top n (inliers there being non-random) or
     /// for the whole list.
     fn done_after(&self, draws: usize, confidence: f64) -> bool {
-        let m = MINIMAL_SAMPLE;
+        let m = self.m;
         let big_n = self.ranked.len().max(1);
         let all = self.prefix_inliers[self.ranked.len()];
         if draws as f64 >= iterations_needed(all as f64 / big_n as f64, m, confidence) {
@@ -250,9 +260,9 @@ pub struct Prosac {
 
 impl Prosac {
     #[must_use]
-    pub fn new(ranked: Vec<usize>, beta: f64) -> Self {
+    pub fn new(ranked: Vec<usize>, beta: f64, m: usize) -> Self {
         Self {
-            growth: Progressive::new(ranked, beta),
+            growth: Progressive::new(ranked, beta, m),
         }
     }
 }
@@ -300,7 +310,7 @@ impl PursacParams {
 ///    rule 2), each verified on all correspondences;
 /// c. after k of them, and again whenever a better hypothesis appears, a burst of non-minimal
 ///    samples is drawn from the inliers of the best hypothesis (local optimisation, TH §5.2
-///    rule 3; size 2 × 7 capped at half the inliers, as LO-RANSAC's inner samples [LO]);
+///    rule 3; size twice the minimal sample capped at half the inliers, as LO-RANSAC's inner samples [LO]);
 ///    between bursts (b) goes on, so a wrong early best can still be left behind;
 /// d. stop by eq. (2.1) on the pool samples with the inlier ratio of the pool's top n (as
 ///    PROSAC's termination), never before k samples.
@@ -318,9 +328,6 @@ pub struct Pursac {
     improved: bool,
 }
 
-/// Non-minimal sample size from the best inliers: twice the minimal sample [LO §3].
-const LO_SAMPLE: usize = 2 * MINIMAL_SAMPLE;
-
 /// Samples in one local-optimisation burst (LO-RANSAC's inner RANSAC draws 10–20 [LO]).
 const LO_BURST: usize = 10;
 
@@ -328,10 +335,16 @@ impl Pursac {
     /// `ranked`: indices best first; `pts`: all correspondences (pixel positions for the
     /// thinning and the spread).
     #[must_use]
-    pub fn new(ranked: &[usize], pts: &[Correspondence], params: PursacParams, beta: f64) -> Self {
+    pub fn new(
+        ranked: &[usize],
+        pts: &[Correspondence],
+        params: PursacParams,
+        beta: f64,
+        m: usize,
+    ) -> Self {
         let xy1: Vec<[f64; 2]> = pts.iter().map(|p| [p[0], p[1]]).collect();
         let mut pool = thin(ranked, &xy1, params.rho_px);
-        if pool.len() < MINIMAL_SAMPLE {
+        if pool.len() < m {
             pool = ranked.to_vec();
         }
         let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -343,7 +356,7 @@ impl Pursac {
         }
         let d_max = (hi[0] - lo[0]).hypot(hi[1] - lo[1]);
         Self {
-            pool: Progressive::new(pool, beta),
+            pool: Progressive::new(pool, beta, m),
             xy1,
             d_max: if d_max.is_finite() && d_max > 0.0 {
                 d_max
@@ -371,10 +384,13 @@ impl Sampler for Pursac {
             self.improved = false;
             self.lo_pending = LO_BURST;
         }
-        if self.lo_pending > 0 && inl.len() >= 2 * (MINIMAL_SAMPLE + 1) {
+        // Non-minimal samples from the best inliers: twice the minimal sample [LO §3], at
+        // least what least squares needs.
+        let least = LEAST_SQUARES_SAMPLE.max(self.pool.m + 1);
+        if self.lo_pending > 0 && inl.len() >= 2 * least {
             self.lo_pending -= 1;
             sample.clear();
-            let size = LO_SAMPLE.min(inl.len() / 2).max(MINIMAL_SAMPLE + 1);
+            let size = (2 * self.pool.m).min(inl.len() / 2).max(least);
             distinct_from(inl, size, rng, sample);
         } else {
             self.pool_draws += 1;
@@ -453,7 +469,7 @@ mod tests {
     #[test]
     fn prosac_grows_from_the_top_ranks() {
         let ranked: Vec<usize> = (0..100).rev().collect();
-        let mut p = Prosac::new(ranked, 0.01);
+        let mut p = Prosac::new(ranked, 0.01, MINIMAL_SAMPLE);
         let mut rng = Rng::seeded(3);
         let mut s = Vec::new();
         let progress = Progress {
