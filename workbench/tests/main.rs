@@ -41,4 +41,5 @@ mod roof_mount;
 mod scene3d;
 mod survey_batches;
 mod view_xvfb;
+mod vo_essential;
 mod vo_frames;
