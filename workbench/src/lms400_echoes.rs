@@ -129,7 +129,10 @@ impl Echoes400 {
         // Most scans of a run see no structure: find the span first, allocate only for it.
         let span = match (0..d.len()).find(|&i| overhead(i)) {
             Some(first) => {
-                let last = (first..d.len()).rev().find(|&i| overhead(i)).unwrap_or(first);
+                let last = (first..d.len())
+                    .rev()
+                    .find(|&i| overhead(i))
+                    .unwrap_or(first);
                 std::iter::once(first as u16)
                     .chain((first..=last).map(|i| if overhead(i) { d[i] } else { 0 }))
                     .collect()

@@ -43,3 +43,4 @@ mod survey_batches;
 mod view_xvfb;
 mod vo_essential;
 mod vo_frames;
+mod vo_run;

@@ -45,9 +45,9 @@ fn vehicle_at(s: f64) -> (f64, Vector3<f64>) {
     (psi.to_degrees(), p)
 }
 
-/// Random points along the road: 2–25 m to the sides of the path, 0–6 m up.
-fn world(rng: &mut Rng, length: f64) -> Vec<Vector3<f64>> {
-    (0..1200)
+/// `n` random points along the road: 2–25 m to the sides of the path, 0–6 m up.
+fn world(rng: &mut Rng, length: f64, n: usize) -> Vec<Vector3<f64>> {
+    (0..n)
         .map(|_| {
             let s = rng.uniform() * (length + 30.0);
             let (h, p) = vehicle_at(s);
@@ -129,7 +129,7 @@ fn camera() -> Camera {
 fn five_point_pose_of_every_estimator() {
     let cam = camera();
     let mut rng = Rng::seeded(3);
-    let pts = world(&mut rng, 60.0);
+    let pts = world(&mut rng, 60.0, 4000);
     for method in Method::ALL {
         for (s0, s1) in [(10.0, 11.0), (55.0, 56.5), (70.0, 70.8)] {
             let c = pairs(&cam, &pts, s0, s1, &mut rng);
@@ -176,7 +176,7 @@ fn five_point_pose_of_every_estimator() {
 fn odometer_scaled_track_drifts_under_two_percent() {
     let cam = camera();
     let mut rng = Rng::seeded(11);
-    let pts = world(&mut rng, 80.0);
+    let pts = world(&mut rng, 80.0, 1200);
     // 1.5 m a frame (15 m/s at 10 Hz), through the change of bend at 60 m.
     let stations: Vec<f64> = (0..=20).map(|i| 40.0 + i as f64 * 1.5).collect();
     let mut steps = Vec::new();
