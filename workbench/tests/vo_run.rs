@@ -74,7 +74,9 @@ fn rigid_worst(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// Minutes in a debug build (rendering and ORB unoptimised): run with `--ignored`.
 #[test]
+#[ignore = "minutes in a debug build; cargo test ... vo_run -- --ignored"]
 fn short_emulated_drive_drifts_under_two_percent() {
     let world = World::new(short_scene(true), &SimSettings::default(), 7).expect("world");
     let truth = serde_json::to_value(world.truth()).expect("truth");

@@ -104,6 +104,9 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     let mut undecodable = 0u64;
     let mut first_bad: Option<String> = None;
     let mut out_of_order = 0u64;
+    // The rotation of the last posed step: a pair without a pose keeps turning at that rate
+    // (in a curve a zero rotation would lose the turn of every such pair).
+    let mut last_rotation: Option<Matrix3<f64>> = None;
     let topic = setup.topic();
     let summary = read_camera(path, &topic, |frame| {
         bar.inc(1);
@@ -170,6 +173,13 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
                         }
                         Err(_) => Err(Fallback::TooFewInliers),
                     };
+                match rec.step.pose {
+                    Ok(p) => last_rotation = Some(p.r),
+                    Err(Fallback::TooFewInliers | Fallback::Implausible) => {
+                        rec.step.rotation = last_rotation;
+                    }
+                    Err(_) => {}
+                }
             }
         }
         tracing::debug!(t0, t1 = t, pose = ?rec.step.pose.err(), inliers = rec.inliers, "step");
