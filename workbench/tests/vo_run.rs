@@ -74,7 +74,8 @@ fn rigid_worst(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Minutes in a debug build (rendering and ORB unoptimised): run with `--ignored`.
+/// 76 s in a debug build: run with `--ignored`. Measured 2026-12-17: worst 1.50 m over
+/// 54 m (2.77 %) at 400×300 — above the bound; the full-size urban street gives 1.09 %.
 #[test]
 #[ignore = "minutes in a debug build; cargo test ... vo_run -- --ignored"]
 fn short_emulated_drive_drifts_under_two_percent() {
