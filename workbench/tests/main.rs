@@ -41,4 +41,6 @@ mod roof_mount;
 mod scene3d;
 mod survey_batches;
 mod view_xvfb;
+mod vo_essential;
 mod vo_frames;
+mod vo_run;
