@@ -10,7 +10,7 @@ const EXACT: f64 = 4.5e15;
 /// `x.floor()`.
 #[inline]
 pub fn floor(x: f64) -> f64 {
-    if !(x.abs() < EXACT) {
+    if x.is_nan() || x.abs() >= EXACT {
         return x.floor();
     }
     let t = x as i64 as f64;
@@ -24,7 +24,7 @@ pub fn floor(x: f64) -> f64 {
 /// `x.round()` (half away from zero).
 #[inline]
 pub fn round(x: f64) -> f64 {
-    if !(x.abs() < EXACT) {
+    if x.is_nan() || x.abs() >= EXACT {
         return x.round();
     }
     let t = x as i64 as f64;

@@ -443,7 +443,7 @@ fn units(v: f64, t: &Transform) -> Option<i32> {
 fn round_half_away(x: f64) -> Option<i64> {
     /// Well inside i64, where every f64 is an integer already.
     const LIMIT: f64 = 4.6e18;
-    if !(x.abs() < LIMIT) {
+    if x.is_nan() || x.abs() >= LIMIT {
         return None;
     }
     let n = x as i64;
