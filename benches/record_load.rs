@@ -78,6 +78,7 @@ fn bench(c: &mut Criterion) {
         metadata: Vec::new(),
         max_bytes: None,
         sync: false,
+        clock_chunks: true,
     };
     let seconds = 10u64;
     let mut group = c.benchmark_group("record_load");

@@ -39,6 +39,7 @@ fn spec() -> RunSpec {
         metadata: vec![(schema::META_OPERATOR.into(), meta)],
         max_bytes: None,
         sync: false,
+        clock_chunks: true,
     }
 }
 
@@ -177,6 +178,41 @@ fn file_copied_while_open_recovers_all_closed_chunks() {
     // The original is untouched, and a second recover refuses to overwrite.
     assert_eq!(std::fs::read(&cut).unwrap(), bytes);
     assert!(recover(&cut, &out).is_err());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A file written whole (`clock_chunks: false`, the emulator's) is cut into chunks by its log
+/// times alone: a writer that waits seconds between messages writes the same bytes as one
+/// that does not.
+#[test]
+fn without_clock_chunks_the_bytes_do_not_depend_on_the_wall_clock() {
+    let dir = tmp("noclock");
+    let write = |name: &str, pause: Duration| {
+        let path = dir.join(name);
+        let mut s = spec();
+        s.clock_chunks = false;
+        let w = RunWriter::create(&path, s).unwrap();
+        let lms = w.channel("/lms111").unwrap();
+        let tx = w.sender();
+        for i in 0..4u64 {
+            tx.record(Envelope {
+                channel: lms,
+                // Four messages within one chunk interval of log time.
+                log_time_ns: T0_NS + i * 100_000_000,
+                publish_time_ns: 0,
+                data: vec![i as u8; 64],
+            })
+            .unwrap();
+            std::thread::sleep(pause);
+        }
+        let summary = w.finish().unwrap();
+        (std::fs::read(&path).unwrap(), summary.chunks)
+    };
+    let (fast, fast_chunks) = write("fast.mcap", Duration::ZERO);
+    // Longer than the chunk interval of wall time between messages.
+    let (slow, slow_chunks) = write("slow.mcap", Duration::from_millis(1100));
+    assert_eq!((fast_chunks, slow_chunks), (1, 1));
+    assert!(fast == slow, "a slow writer wrote other bytes");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -231,6 +231,38 @@ fn sim_out_records_every_frame_as_a_jpeg_with_the_truths_exposure_times() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The same seed gives the same bytes with a camera, too (the frames are rendered on other
+/// threads; their order in the file and the chunks must not depend on them; the writer's part:
+/// `run_file::without_clock_chunks_the_bytes_do_not_depend_on_the_wall_clock`).
+#[test]
+fn the_same_scene_twice_gives_the_same_file() {
+    let dir = tmp("simcamera-twice");
+    let scene = dir.join("flat-camera.toml");
+    std::fs::write(&scene, FLAT).unwrap();
+    let run = |name: &str| {
+        let out = dir.join(name);
+        let started = std::time::Instant::now();
+        let r = Command::new(BIN)
+            .args(["sim", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        (std::fs::read(&out).unwrap(), started.elapsed())
+    };
+    let (a, took) = run("a.mcap");
+    let (b, _) = run("b.mcap");
+    assert!(
+        a == b,
+        "two runs of one scene differ ({} and {} bytes; the first took {took:?})",
+        a.len(),
+        b.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// [`FLAT`] 200 m long with a flat-roofed tunnel (5 m) from 60 to 140 m.
 fn tunnel() -> String {
     FLAT.replace("length_m = 30", "length_m = 200")

@@ -209,6 +209,7 @@ impl Shared {
             metadata,
             max_bytes: self.max_bytes,
             sync: true,
+            clock_chunks: true,
         }
     }
 

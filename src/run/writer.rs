@@ -68,6 +68,11 @@ pub struct RunSpec {
     pub max_bytes: Option<u64>,
     /// `fdatasync` at every chunk close (on for live runs, off for emulated ones).
     pub sync: bool,
+    /// Close an open chunk once it has been open [`CHUNK_INTERVAL`] of wall time, so that a
+    /// live run's data reaches the file within that (on for live runs). Off for files written
+    /// whole (the emulator's `sim --out`): their chunks then follow the data alone (log time
+    /// and size), and the same seed gives the same bytes however fast the machine is.
+    pub clock_chunks: bool,
 }
 
 /// Index of a declared channel.
@@ -228,6 +233,7 @@ impl RunWriter {
         let thread_stats = stats.clone();
         let thread_path = path.to_path_buf();
         let max_bytes = spec.max_bytes;
+        let clock_chunks = spec.clock_chunks;
         let thread = std::thread::Builder::new()
             .name("run-writer".into())
             .spawn(move || {
@@ -236,6 +242,7 @@ impl RunWriter {
                     stats: thread_stats,
                     path: thread_path,
                     max_bytes,
+                    clock_chunks,
                     sequence: HashMap::new(),
                     chunk_opened: None,
                     chunk_first_log_ns: None,
@@ -316,12 +323,13 @@ struct WriterThread {
     /// Wall time the open chunk got its first message.
     chunk_opened: Option<Instant>,
     chunk_first_log_ns: Option<u64>,
+    clock_chunks: bool,
 }
 
 impl WriterThread {
     fn run(&mut self, rx: mpsc::Receiver<Command>) -> Result<WriterSummary, WriterError> {
         loop {
-            let timeout = match self.chunk_opened {
+            let timeout = match self.chunk_opened.filter(|_| self.clock_chunks) {
                 Some(t) => CHUNK_INTERVAL.saturating_sub(t.elapsed()),
                 None => CHUNK_INTERVAL,
             };
@@ -338,9 +346,10 @@ impl WriterThread {
                 Ok(Command::Stop) | Err(RecvTimeoutError::Disconnected) => break,
                 Err(RecvTimeoutError::Timeout) => {}
             }
-            if self
-                .chunk_opened
-                .is_some_and(|t| t.elapsed() >= CHUNK_INTERVAL)
+            if self.clock_chunks
+                && self
+                    .chunk_opened
+                    .is_some_and(|t| t.elapsed() >= CHUNK_INTERVAL)
             {
                 self.close_chunk()?;
             }

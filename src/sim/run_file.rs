@@ -355,6 +355,8 @@ fn write_run(
         ],
         max_bytes: None,
         sync: false,
+        // Written whole: chunks by the data alone, so a seed gives the same bytes.
+        clock_chunks: false,
     };
     let writer = RunWriter::create(out, spec)?;
     let tx = writer.sender();

@@ -93,6 +93,7 @@ fn copy_with_events(src: &Path, dst: &Path, mut events: Vec<(u64, Event)>) -> u6
             metadata,
             max_bytes: None,
             sync: false,
+            clock_chunks: true,
         },
     )
     .unwrap();
