@@ -315,7 +315,8 @@ pub struct CameraSensor {
     /// `"sim"`: the emulator's camera from its state file.
     #[serde(default)]
     pub url: Option<String>,
-    /// A V4L2 device (`/dev/video0`): not supported by this build (refused with why).
+    /// A V4L2 device (`/dev/video0`) giving Motion-JPEG: recorded with the `v4l2` feature,
+    /// refused with why without it.
     #[serde(default)]
     pub device: Option<String>,
     /// The frame rate the camera is set to (status, and frames lost from gaps in its time
@@ -341,9 +342,16 @@ impl CameraSensor {
             (None, None) => {
                 Err("give url = \"http://host:port/path\" (MJPEG over HTTP) or \"sim\"".into())
             }
+            (None, Some(d)) if cfg!(feature = "v4l2") => {
+                if d.trim().is_empty() {
+                    Err("device = \"\": expected a V4L2 device path such as /dev/video0".into())
+                } else {
+                    Ok(())
+                }
+            }
             (None, Some(d)) => Err(format!(
-                "device = {d:?}: V4L2 capture is not in this build; serve the camera as MJPEG \
-                 over HTTP (e.g. mjpg-streamer) and give its url"
+                "device = {d:?}: V4L2 capture is not in this build (cargo feature `v4l2`); \
+                 serve the camera as MJPEG over HTTP (e.g. mjpg-streamer) and give its url"
             )),
             (Some(u), None) if u == SIM_DEVICE => Ok(()),
             (Some(u), None) => crate::sensors::camera::CameraUrl::parse(u)
@@ -614,11 +622,20 @@ mod tests {
         assert_eq!((cal.width_px, cal.fx_px), (Some(800), Some(700.0)));
         assert_eq!(cal.mount.map(|m| m.pitch_deg), Some(10.0));
         let p = Path::new("x.toml");
-        let e = parse("[[camera]]\nname = 'c'\ndevice = '/dev/video0'", p).unwrap_err();
-        assert!(
-            e.to_string().contains("V4L2 capture is not in this build"),
-            "{e}"
-        );
+        let v4l2 = parse("[[camera]]\nname = 'c'\ndevice = '/dev/video0'", p);
+        if cfg!(feature = "v4l2") {
+            assert_eq!(
+                v4l2.map(|s| s.camera[0].source().to_owned()).ok().as_deref(),
+                Some("/dev/video0")
+            );
+            assert!(parse("[[camera]]\nname = 'c'\ndevice = ' '", p).is_err());
+        } else {
+            let e = v4l2.unwrap_err();
+            assert!(
+                e.to_string().contains("V4L2 capture is not in this build"),
+                "{e}"
+            );
+        }
         let e = parse("[[camera]]\nname = 'c'\nurl = 'rtsp://cam/'", p).unwrap_err();
         assert!(
             e.to_string().contains("sensor \"c\"") && e.to_string().contains("http://"),

@@ -1,4 +1,4 @@
-//! One camera: an MJPEG-over-HTTP stream, every frame recorded as received (publish time =
+//! One camera: an MJPEG-over-HTTP stream (or, with the `v4l2` feature, a V4L2 device), every frame recorded as received (publish time =
 //! the camera's exposure stamp), parts that are not frames kept as unframed bytes, frames
 //! lost counted from the stamps' gaps, and the stream reopened with back-off when it drops.
 //! The camera has its own task: a camera that stalls holds up nothing else.
@@ -60,22 +60,18 @@ pub async fn run(
     shared: Arc<Shared>,
     index: usize,
     cfg: CameraSensor,
+    calibration: Option<Camera>,
     sim_state_file: PathBuf,
     mut stop: watch::Receiver<bool>,
 ) {
     let mut task = CameraTask::new(shared, index, &cfg);
     let mut backoff = Backoff::new(RETRY_INITIAL, RETRY_MAX);
     while !*stop.borrow() {
-        let opened = match resolve(&cfg, &sim_state_file) {
-            Ok(url) => {
-                tokio::select! {
-                    r = MjpegStream::open(&url, ClientOptions::default()) => r.map_err(|e| e.to_string()),
-                    _ = stop.changed() => break,
-                }
-            }
-            Err(e) => Err(e),
+        let opened = tokio::select! {
+            r = Source::open(&cfg, calibration.as_ref(), &sim_state_file) => r,
+            _ = stop.changed() => break,
         };
-        let mut stream = match opened {
+        let mut source = match opened {
             Ok(s) => s,
             Err(e) => {
                 task.failed(&e);
@@ -87,15 +83,68 @@ pub async fn run(
             }
         };
         backoff.reset();
-        task.connected(stream.address());
+        task.connected(&source.address());
         loop {
             tokio::select! {
-                r = stream.next() => match r {
+                r = source.next() => match r {
                     Ok(received) => task.received(received),
-                    Err(e) => { task.lost_link(&e.to_string()); break; }
+                    Err(e) => { task.lost_link(&e); break; }
                 },
                 _ = stop.changed() => return,
             }
+        }
+    }
+}
+
+/// Where a camera's frames come from: an MJPEG stream over HTTP, or (feature `v4l2`) a V4L2
+/// device. Both yield the same pieces.
+enum Source {
+    Mjpeg(Box<MjpegStream>),
+    #[cfg(feature = "v4l2")]
+    V4l2(crate::sensors::camera::v4l2::V4l2Camera),
+}
+
+impl Source {
+    async fn open(
+        cfg: &CameraSensor,
+        calibration: Option<&Camera>,
+        sim_state_file: &std::path::Path,
+    ) -> Result<Self, String> {
+        #[cfg(feature = "v4l2")]
+        if let Some(device) = &cfg.device {
+            use crate::sensors::camera::v4l2::{V4l2Camera, V4l2Request};
+            let request = V4l2Request {
+                width_px: calibration.and_then(|c| c.width_px),
+                height_px: calibration.and_then(|c| c.height_px),
+                rate_hz: cfg.rate_hz,
+            };
+            return V4l2Camera::open(device, request)
+                .await
+                .map(Source::V4l2)
+                .map_err(|e| e.to_string());
+        }
+        // Without the feature a `device` is refused when the survey is read.
+        let _ = calibration;
+        let url = resolve(cfg, sim_state_file)?;
+        MjpegStream::open(&url, ClientOptions::default())
+            .await
+            .map(|s| Source::Mjpeg(Box::new(s)))
+            .map_err(|e| e.to_string())
+    }
+
+    fn address(&self) -> String {
+        match self {
+            Source::Mjpeg(s) => s.address().to_owned(),
+            #[cfg(feature = "v4l2")]
+            Source::V4l2(c) => c.address(),
+        }
+    }
+
+    async fn next(&mut self) -> Result<Received, String> {
+        match self {
+            Source::Mjpeg(s) => s.next().await.map_err(|e| e.to_string()),
+            #[cfg(feature = "v4l2")]
+            Source::V4l2(c) => c.next().await.map_err(|e| e.to_string()),
         }
     }
 }

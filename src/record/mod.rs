@@ -152,6 +152,7 @@ pub async fn record(opts: RecordOptions) -> Result<RecordOutcome, RecordError> {
             shared.clone(),
             n_lms + n_serial + i,
             cfg.clone(),
+            opts.survey.calibration.cameras.get(&cfg.name).cloned(),
             opts.sim_state.clone(),
             stop_rx.clone(),
         )));
