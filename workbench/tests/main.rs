@@ -8,6 +8,7 @@ mod common;
 mod fmatrix_support;
 #[allow(dead_code)]
 mod nav_synthetic;
+mod nav_vo_aid;
 
 mod batch;
 mod calibrate_truth;

@@ -244,6 +244,7 @@ fn read_segment() -> Segment {
             gnss,
             odometer,
             antenna_lever_m: [0.0; 3],
+            vo_turns: Vec::new(),
         },
         ref_t: frame_t.data,
         ref_ecef,

@@ -78,9 +78,72 @@ pub struct Args {
     /// receiver's error as a Gauss–Markov process so correlated fixes are not averaged).
     #[arg(long, value_name = "S")]
     pub gnss_correlation: Option<f64>,
+    /// Aid the filter with the run's camera during GNSS outages: visual odometry's turn
+    /// between consecutive frames measures the gyro's bias (docs/navigation.md, "Visual
+    /// odometry"). Runs only; the camera's calibration comes from the run.
+    #[arg(long, conflicts_with = "imu")]
+    pub vo: bool,
+    /// The camera for --vo, where the run has several.
+    #[arg(long, value_name = "NAME", requires = "vo")]
+    pub camera: Option<String>,
     /// Overwrite output files that exist already.
     #[arg(long)]
     pub force: bool,
+}
+
+/// Visual odometry's turns over the run's GNSS outages (those of the run and of
+/// `--outage`): the camera's consecutive pairs there, as `vo RUN` estimates them.
+fn vo_turns(
+    run: &std::path::Path,
+    input: &NavInput,
+    cfg: &NavConfig,
+    camera: Option<&str>,
+) -> anyhow::Result<Vec<nav::vo_aid::VoTurn>> {
+    use roadscan_workbench::vision::camera_run::{setup_of, CameraRunError};
+    use roadscan_workbench::vision::methods::Method;
+    use roadscan_workbench::vision::odometry::Solver;
+    use roadscan_workbench::vision::run_steps::{camera_steps, StepOptions};
+    let track = run_source::read_track(run)?;
+    let cal = track
+        .calibration
+        .as_ref()
+        .ok_or_else(|| CameraRunError::NoCalibration { path: run.into() })?;
+    let setup = setup_of(cal, camera, run)?;
+    let fixes: Vec<f64> = input
+        .gnss
+        .iter()
+        .map(|g| g.t_s)
+        .filter(|t| !cfg.outages.iter().any(|&(a, b)| *t >= a && *t <= b))
+        .collect();
+    let (Some(first), Some(last)) = (input.imu.first(), input.imu.last()) else {
+        return Ok(Vec::new());
+    };
+    let gaps = nav::vo_aid::gnss_gaps(&fixes, first.t_s, last.t_s, cfg.gnss_gap_s);
+    let opts = StepOptions {
+        method: Method::Pursac,
+        solver: Solver::FivePoint,
+        threshold_px: 1.0,
+        features: roadscan_workbench::vision::features::DEFAULT_FEATURES,
+        seed: 0,
+    };
+    let steps = camera_steps(
+        run,
+        &setup,
+        &track.odometer_m,
+        &opts,
+        |t| gaps.iter().any(|&(a, b)| t >= a && t <= b),
+        || {},
+    )?;
+    let turns = nav::vo_aid::turns_of_steps(&steps.records, &setup.r_vehicle_from_camera);
+    tracing::info!(
+        "{}: camera {}: {} pairs in {} GNSS outage(s), {} with a pose",
+        run.display(),
+        setup.name,
+        steps.records.len(),
+        gaps.len(),
+        turns.len()
+    );
+    Ok(turns)
 }
 
 /// `FROM_S:TO_S` → (from, to).
@@ -119,7 +182,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
             .map(PathBuf::as_path),
         args.force,
     )?;
-    let (input, time_column, shift, source) = match (&args.run, &args.imu, &args.gnss) {
+    let (mut input, time_column, shift, source) = match (&args.run, &args.imu, &args.gnss) {
         (Some(run), _, _) => {
             let (input, notes) = run_source::read(run)?;
             for s in &notes.host_timed {
@@ -197,6 +260,9 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
     if let Some(v) = args.gnss_correlation {
         cfg.gnss_correlation_s = v;
+    }
+    if let (true, Some(run)) = (args.vo, &args.run) {
+        input.vo_turns = vo_turns(run, &input, &cfg, args.camera.as_deref())?;
     }
     let traj = nav::navigate(&input, &cfg).with_context(|| format!("{source}: navigation"))?;
     let epochs = match args.rate {

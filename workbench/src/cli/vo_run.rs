@@ -12,30 +12,16 @@ use std::process::ExitCode;
 use anyhow::{bail, Context};
 use nalgebra::Matrix3;
 use roadscan::output;
-use roadscan_workbench::nav::run_source::{distance_at, read_track};
-use roadscan_workbench::vision::camera_run::{read_camera, setup_of, CameraRunError};
-use roadscan_workbench::vision::consensus::Config;
-use roadscan_workbench::vision::features::{jpeg_gray, orb, Features};
-use roadscan_workbench::vision::matching::{
-    correspondences, match_descriptors, MatchConfig, LOWE_RATIO,
-};
-use roadscan_workbench::vision::odometry::{relative_pose, Solver, ATTEMPTS};
+use roadscan_workbench::nav::run_source::read_track;
+use roadscan_workbench::vision::camera_run::{setup_of, CameraRunError};
+use roadscan_workbench::vision::odometry::Solver;
 use roadscan_workbench::vision::pose::rotation_angle_deg;
+use roadscan_workbench::vision::run_steps::{camera_steps, RunSteps, StepOptions};
 use roadscan_workbench::vision::track::{
-    assess, first_course, heading_of_view_north, vehicle_track, Fallback, TrackStep, STATIONARY_M,
+    first_course, heading_of_view_north, vehicle_track, Fallback, TrackStep,
 };
 
 use super::vo::Args;
-
-/// One step's record for the JSON.
-struct StepRecord {
-    t0_s: f64,
-    t1_s: f64,
-    matches: usize,
-    inliers: usize,
-    in_front: usize,
-    step: TrackStep,
-}
 
 fn fallback_name(f: Fallback) -> &'static str {
     match f {
@@ -45,11 +31,6 @@ fn fallback_name(f: Fallback) -> &'static str {
         Fallback::Implausible => "implausible-direction",
         Fallback::NoOdometer => "no-odometer",
     }
-}
-
-fn features(bytes: &[u8], n: usize) -> Result<Features, String> {
-    let g = jpeg_gray(bytes).map_err(|e| e.to_string())?;
-    orb(&g, n).map_err(|e| e.to_string())
 }
 
 pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
@@ -76,16 +57,14 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
             track.odometer_m.len()
         );
     }
-    let k = setup.intrinsics.k();
     let r_vc = setup.r_vehicle_from_camera;
     let solver = args.solver.unwrap_or(Solver::FivePoint);
-    let cfg = Config {
+    let opts = StepOptions {
+        method: args.method,
+        solver,
         threshold_px: args.threshold,
-        ..Config::default()
-    };
-    let match_cfg = MatchConfig {
-        cross_check: true,
-        max_ratio: Some(LOWE_RATIO),
+        features: args.features,
+        seed: args.seed,
     };
     let bar = if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new_spinner();
@@ -98,102 +77,30 @@ pub fn run(args: &Args) -> anyhow::Result<ExitCode> {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let mut times: Vec<f64> = Vec::new();
-    let mut records: Vec<StepRecord> = Vec::new();
-    let mut prev: Option<(f64, Features)> = None;
-    let mut undecodable = 0u64;
-    let mut first_bad: Option<String> = None;
-    let mut out_of_order = 0u64;
-    // The rotation of the last posed step: a pair without a pose keeps turning at that rate
-    // (in a curve a zero rotation would lose the turn of every such pair).
-    let mut last_rotation: Option<Matrix3<f64>> = None;
     let topic = setup.topic();
-    let summary = read_camera(path, &topic, |frame| {
-        bar.inc(1);
-        let t = frame.exposure_ns as f64 * 1e-9;
-        if prev.as_ref().is_some_and(|(t0, _)| t <= *t0) {
-            out_of_order += 1;
-            return;
-        }
-        let feats = match features(frame.jpeg, args.features) {
-            Ok(f) => f,
-            Err(e) => {
-                undecodable += 1;
-                first_bad.get_or_insert_with(|| format!("{topic} message {}: {e}", frame.sequence));
-                return;
-            }
-        };
-        let Some((t0, f0)) = prev.replace((t, feats)) else {
-            times.push(t);
-            return;
-        };
-        let Some((_, f1)) = prev.as_ref() else { return };
-        let index = records.len() as u64;
-        let d = distance_at(&track.odometer_m, t)
-            .zip(distance_at(&track.odometer_m, t0))
-            .map(|(b, a)| b - a);
-        let mut rec = StepRecord {
-            t0_s: t0,
-            t1_s: t,
-            matches: 0,
-            inliers: 0,
-            in_front: 0,
-            step: TrackStep {
-                pose: Err(Fallback::NoOdometer),
-                rotation: None,
-                distance_m: d.unwrap_or(0.0),
-            },
-        };
-        match d {
-            None => {}
-            Some(d) if d.abs() < STATIONARY_M => rec.step.pose = Err(Fallback::Stationary),
-            Some(d) => {
-                let matches = match_descriptors(&f0.descriptors, &f1.descriptors, match_cfg);
-                let (pts, scores) = correspondences(&f0, f1, &matches);
-                rec.matches = pts.len();
-                let seed = args.seed.wrapping_add(index * ATTEMPTS);
-                rec.step.pose =
-                    match relative_pose(&pts, Some(&scores), &k, solver, args.method, &cfg, seed) {
-                        Ok(s) => {
-                            rec.inliers = s.inliers;
-                            rec.in_front = s.in_front;
-                            let verdict = assess(
-                                &s.pose,
-                                s.inliers,
-                                &k,
-                                &r_vc,
-                                d < 0.0,
-                                &pts,
-                                cfg.threshold_px,
-                            );
-                            if verdict == Err(Fallback::PureRotation) {
-                                rec.step.rotation = Some(s.pose.r);
-                            }
-                            verdict.map(|()| s.pose)
-                        }
-                        Err(_) => Err(Fallback::TooFewInliers),
-                    };
-                match rec.step.pose {
-                    Ok(p) => last_rotation = Some(p.r),
-                    Err(Fallback::TooFewInliers | Fallback::Implausible) => {
-                        rec.step.rotation = last_rotation;
-                    }
-                    Err(_) => {}
-                }
-            }
-        }
-        tracing::debug!(t0, t1 = t, pose = ?rec.step.pose.err(), inliers = rec.inliers, "step");
-        times.push(t);
-        records.push(rec);
-    })?;
+    let run = camera_steps(
+        path,
+        &setup,
+        &track.odometer_m,
+        &opts,
+        |_| true,
+        || bar.inc(1),
+    )?;
     bar.finish_and_clear();
+    let RunSteps {
+        times,
+        records,
+        frames,
+        undecodable,
+        out_of_order,
+        first_bad,
+    } = run;
     if times.len() < 2 {
         let why = first_bad.map_or_else(String::new, |e| format!(" (first undecodable: {e})"));
         bail!(
-            "{}: {} usable frame(s) on {topic} of {} messages; visual odometry needs at least 2{why}",
+            "{}: {} usable frame(s) on {topic} of {frames} messages; visual odometry needs at least 2{why}",
             path.display(),
             times.len(),
-            summary.frames
         );
     }
     let steps: Vec<TrackStep> = records.iter().map(|r| r.step).collect();

@@ -11,6 +11,7 @@ use super::eskf::{
 };
 use super::gnss::{self, GnssFix};
 use super::mechanisation::{self, NavState};
+use super::vo_aid::{self, VoTurn};
 use super::{ImuFrd, NavConfig, OdometerSpeed, Quiet, STOPPED_HORIZONTAL_FORCE_MPS2};
 
 /// Consecutive GNSS fixes refused before one is forced in.
@@ -58,6 +59,9 @@ pub struct UpdateCounts {
     pub odometer: u64,
     pub nhc: u64,
     pub zupt: u64,
+    /// Visual-odometry turns fused, and refused by their gate.
+    pub vo_turn: u64,
+    pub vo_refused: u64,
 }
 
 /// The alignment's covariance. The position comes from the first fix, so its error is that
@@ -106,6 +110,7 @@ pub fn run(
     imu: &[ImuFrd],
     gnss: &[GnssFix],
     odo: &[OdometerSpeed],
+    turns: &[VoTurn],
     still: &[Quiet],
     align: &Alignment,
     cfg: &NavConfig,
@@ -136,6 +141,7 @@ pub fn run(
     let mut span = 0.0;
     let mut last_epoch_t = f64::NEG_INFINITY;
     let mut last_zaru_t = f64::NEG_INFINITY;
+    let mut next_turn = 0;
     let mut refused_in_row = 0usize;
     let mut still_gyro = Vector3::zeros();
     let mut still_n = 0.0;
@@ -161,8 +167,9 @@ pub fn run(
             still_n = 0.0;
         }
         let fix_due = gnss.get(next_fix).is_some_and(|g| g.t_s <= s.t_s);
+        let turn_due = turns.get(next_turn).is_some_and(|v| v.t1_s <= s.t_s);
         let first = i == start;
-        if !(first || fix_due || s.t_s - last_epoch_t >= cfg.filter_interval_s) {
+        if !(first || fix_due || turn_due || s.t_s - last_epoch_t >= cfg.filter_interval_s) {
             out.samples.push(Sample {
                 t_s: s.t_s,
                 nav: f.nav,
@@ -277,6 +284,17 @@ pub fn run(
                     &mut correction,
                     &mut out.counts.nhc,
                     None,
+                );
+            }
+        }
+        while let Some(v) = turns.get(next_turn).filter(|v| v.t1_s <= s.t_s) {
+            next_turn += 1;
+            if let Some(m) = vo_aid::mean_raw_rate(imu, v.t0_s, v.t1_s) {
+                tally(
+                    vo_aid::turn_update(&mut f, &m, v),
+                    &mut correction,
+                    &mut out.counts.vo_turn,
+                    Some(&mut out.counts.vo_refused),
                 );
             }
         }

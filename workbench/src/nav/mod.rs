@@ -20,6 +20,7 @@ pub mod mechanisation;
 pub mod output;
 pub mod run_source;
 pub mod smoother;
+pub mod vo_aid;
 
 use nalgebra::Vector3;
 
@@ -70,6 +71,9 @@ pub struct NavInput {
     pub odometer: Vec<OdometerSpeed>,
     /// GNSS antenna relative to the IMU, vehicle frame (x forward, y left, z up), m.
     pub antenna_lever_m: [f64; 3],
+    /// Visual odometry's turns between camera exposures (`nav RUN --vo`), time order of
+    /// their end.
+    pub vo_turns: Vec<vo_aid::VoTurn>,
 }
 
 /// Filter settings. The defaults suit a MEMS IMU in a car (Xsens MTi class or a consumer
@@ -248,7 +252,17 @@ pub fn navigate(input: &NavInput, cfg: &NavConfig) -> Result<Trajectory, NavErro
     let still = stillness(&imu);
     let quiet: Vec<bool> = still.iter().map(|q| q.quiet).collect();
     let alignment = align::align(&imu, &gnss, &quiet)?;
-    let run = forward::run(&imu, &gnss, &input.odometer, &still, &alignment, &cfg);
+    let mut turns = input.vo_turns.clone();
+    turns.sort_by(|a, b| a.t1_s.total_cmp(&b.t1_s));
+    let run = forward::run(
+        &imu,
+        &gnss,
+        &input.odometer,
+        &turns,
+        &still,
+        &alignment,
+        &cfg,
+    );
     let smoothed = cfg.smooth.then(|| smoother::smooth(&run));
     let fix_times: Vec<f64> = gnss.iter().map(|g| g.t_s).collect();
     let epochs = run

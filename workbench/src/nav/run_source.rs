@@ -408,6 +408,7 @@ pub fn read(path: &Path) -> Result<(NavInput, RunNotes), RunSourceError> {
             gnss: fixes,
             odometer,
             antenna_lever_m: [lever.x, lever.y, lever.z],
+            vo_turns: Vec::new(),
         },
         notes,
     ))

@@ -7,7 +7,8 @@
 //! [`scoring`] are the pluggable halves of the loop in [`consensus`]; [`methods`] assembles the
 //! four estimators; [`essential`] is the 5-point solver of calibrated pairs; [`pose`]
 //! recovers R, t from F and K; [`odometry`] chains poses of frames; [`camera_run`] reads a
-//! run's camera and [`track`] turns its poses, scaled by the odometer, into east/north/up.
+//! run's camera, [`run_steps`] estimates its consecutive pairs, and [`track`] turns their
+//! poses, scaled by the odometer, into east/north/up.
 
 pub mod camera_run;
 pub mod consensus;
@@ -20,6 +21,7 @@ pub mod odometry;
 pub mod points;
 pub mod pose;
 pub mod rng;
+pub mod run_steps;
 pub mod sampling;
 pub mod scoring;
 pub mod track;
