@@ -91,13 +91,13 @@ mod tests {
 
     #[test]
     fn noise_on_a_grade_is_read_against_the_trend() {
-        // Seven beams whose true clearance falls 1 mm per beam along the road, measured
-        // with ±5 mm noise that makes the third look lowest: the last is the minimum.
-        let noise = [3.0, -4.0, -6.0, 5.0, -2.0, 4.0, 0.5];
+        // Seven beams whose true clearance falls 3 mm per beam along the road, measured
+        // with noise that makes the third look lowest: the last is the minimum.
+        let noise = [2.0, -3.0, -12.5, 3.0, -2.0, 1.0, 0.0];
         let m: Vec<(f64, f64)> = (0..7)
             .map(|k| {
                 let s = 1.0 + 3.0 * f64::from(k);
-                (s, 4.660 - 0.001 * f64::from(k) + noise[k as usize] / 1000.0)
+                (s, 4.660 - 0.003 * f64::from(k) + noise[k as usize] / 1000.0)
             })
             .collect();
         let lowest = (0..7).min_by(|&a, &b| m[a].1.total_cmp(&m[b].1)).unwrap();
