@@ -625,7 +625,9 @@ mod tests {
         let v4l2 = parse("[[camera]]\nname = 'c'\ndevice = '/dev/video0'", p);
         if cfg!(feature = "v4l2") {
             assert_eq!(
-                v4l2.map(|s| s.camera[0].source().to_owned()).ok().as_deref(),
+                v4l2.map(|s| s.camera[0].source().to_owned())
+                    .ok()
+                    .as_deref(),
                 Some("/dev/video0")
             );
             assert!(parse("[[camera]]\nname = 'c'\ndevice = ' '", p).is_err());

@@ -166,8 +166,7 @@ fn capture(
         what,
         source,
     };
-    let mut stream = match v4l::io::mmap::Stream::with_buffers(&dev, Type::VideoCapture, BUFFERS)
-    {
+    let mut stream = match v4l::io::mmap::Stream::with_buffers(&dev, Type::VideoCapture, BUFFERS) {
         Ok(s) => s,
         Err(e) => {
             let _ = ready.send(Err(io_err("VIDIOC_REQBUFS (memory-mapped buffers)", e)));
@@ -217,7 +216,10 @@ fn negotiate(path: &str, request: V4l2Request) -> Result<(Device, String), V4l2E
         source,
     })?;
     let card = caps.card.clone();
-    if !caps.capabilities.contains(Caps::VIDEO_CAPTURE | Caps::STREAMING) {
+    if !caps
+        .capabilities
+        .contains(Caps::VIDEO_CAPTURE | Caps::STREAMING)
+    {
         return Err(V4l2Error::NotCapture {
             path: path.to_owned(),
             card,
@@ -309,7 +311,10 @@ fn monotonic_to_utc_ns(sec: i64, usec: i64) -> Option<u64> {
     if unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut now) } != 0 {
         return None;
     }
-    let utc_ns = SystemTime::now().duration_since(UNIX_EPOCH).ok()?.as_nanos();
+    let utc_ns = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .ok()?
+        .as_nanos();
     let mono_ns = i128::from(now.tv_sec) * 1_000_000_000 + i128::from(now.tv_nsec);
     shift_onto_utc(then_ns, mono_ns, i128::try_from(utc_ns).ok()?)
 }
@@ -359,10 +364,7 @@ mod tests {
                 ..
             }
         ));
-        assert!(matches!(
-            piece_of_buffer(&[], None),
-            Piece::Unframed { .. }
-        ));
+        assert!(matches!(piece_of_buffer(&[], None), Piece::Unframed { .. }));
     }
 
     #[test]
@@ -401,16 +403,16 @@ mod tests {
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
-        assert!(
-            e.contains(missing) && e.contains("cannot open"),
-            "{e}"
-        );
+        assert!(e.contains(missing) && e.contains("cannot open"), "{e}");
         // /dev/null opens but answers VIDIOC_QUERYCAP with ENOTTY.
         let e = V4l2Camera::open("/dev/null", V4l2Request::default())
             .await
             .err()
             .map(|e| e.to_string())
             .unwrap_or_default();
-        assert!(e.contains("/dev/null") && e.contains("not a V4L2 device"), "{e}");
+        assert!(
+            e.contains("/dev/null") && e.contains("not a V4L2 device"),
+            "{e}"
+        );
     }
 }
