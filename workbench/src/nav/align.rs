@@ -120,6 +120,24 @@ fn mean<'a>(it: impl Iterator<Item = &'a Vector3<f64>>) -> Option<Vector3<f64>> 
     (n > 0.0).then(|| s / n)
 }
 
+/// Mean specific force over `window`, each sample turned into the body frame of the first
+/// through the gyros (the first-order rotation of each interval, as the mechanisation takes
+/// it). A moving body rocks on its suspension: over a one-second window its roll swings by
+/// tenths of a degree (0.2° RMS on the emulated roads), so the plain mean levels the window's
+/// mean attitude, not the first sample's where the filter starts — and on a straight road
+/// nothing later tells that tilt error from an accelerometer bias. The frame's own rotation
+/// (Earth and transport rate, < 10⁻⁴ rad over the window) is left in.
+fn mean_in_first_body(window: &[&ImuFrd]) -> Option<Vector3<f64>> {
+    let first = window.first()?;
+    let mut q = UnitQuaternion::identity();
+    let mut sum = first.accel;
+    for w in window.windows(2) {
+        q *= UnitQuaternion::from_scaled_axis(w[0].gyro * (w[1].t_s - w[0].t_s));
+        sum += q * w[1].accel;
+    }
+    Some(sum / window.len() as f64)
+}
+
 /// Roll and pitch from a mean specific force in the body frame (FRD) at rest:
 /// `f_b = Cᵀ(0, 0, −g)`.
 pub fn level_from_specific_force(f: &Vector3<f64>) -> (f64, f64) {
@@ -213,7 +231,7 @@ fn align_moving(imu: &[ImuFrd], gnss: &[GnssFix], start: usize) -> Alignment {
         _ => 0.0,
     };
     let window: Vec<&ImuFrd> = imu[start..].iter().take_while(|s| s.t_s <= t1).collect();
-    let f = mean(window.iter().map(|s| &s.accel)).unwrap_or(Vector3::new(0.0, 0.0, -9.8));
+    let f = mean_in_first_body(&window).unwrap_or(Vector3::new(0.0, 0.0, -9.8));
     let w = mean(window.iter().map(|s| &s.gyro)).unwrap_or_default();
     // FRD: forward acceleration on x; a right turn (ω_z > 0) pushes the car's centre to the
     // right: centripetal +v·ω_z on y.
@@ -241,6 +259,43 @@ fn align_moving(imu: &[ImuFrd], gnss: &[GnssFix], start: usize) -> Alignment {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rocking_body_is_levelled_at_its_first_sample() {
+        // The body rolls 1° · sin(2π · 1.2 Hz · t) at rest over one second, 100 Hz: the
+        // plain mean of the specific force levels the window's mean roll, the rotated mean
+        // the first sample's (zero).
+        let g = Vector3::new(0.0, 0.0, -9.8);
+        let amp = 1.0_f64.to_radians();
+        let om = 2.0 * std::f64::consts::PI * 1.2;
+        let window: Vec<ImuFrd> = (0..=100)
+            .map(|i| {
+                let t = f64::from(i) * 0.01;
+                // The rate at the middle of the interval that starts here (the mechanisation's
+                // first-order step takes each interval's rate as constant).
+                let tm = t + 0.005;
+                let att = UnitQuaternion::from_euler_angles(amp * (om * t).sin(), 0.0, 0.0);
+                ImuFrd {
+                    t_s: t,
+                    gyro: Vector3::new(amp * om * (om * tm).cos(), 0.0, 0.0),
+                    accel: att.inverse() * g,
+                }
+            })
+            .collect();
+        let refs: Vec<&ImuFrd> = window.iter().collect();
+        let (plain, _) = level_from_specific_force(&mean(refs.iter().map(|s| &s.accel)).unwrap());
+        let (rotated, _) = level_from_specific_force(&mean_in_first_body(&refs).unwrap());
+        assert!(
+            plain.abs() > 0.05_f64.to_radians(),
+            "{}",
+            plain.to_degrees()
+        );
+        assert!(
+            rotated.abs() < 0.005_f64.to_radians(),
+            "{}",
+            rotated.to_degrees()
+        );
+    }
 
     #[test]
     fn level_of_a_tilted_body_at_rest() {
