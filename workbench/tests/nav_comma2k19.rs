@@ -11,9 +11,11 @@
 //! which at 20 m/s would be 4 m along the road.
 //!
 //! Measured: as stamped, the live fixes are up to 2.40 m (RMS 2.09 m) from global_pose, along
-//! the road and growing with speed; read 0.12 s later, global_pose is 0.43 m RMS from them. The
-//! fixes' speed matches the wheel speeds (boot clock) within 0.05 s, so the offset lies in the
-//! reference's frame times, not in the filter's input. In 20 s outages the smoothed solution is
+//! the road and growing with speed; read 0.12 s later, global_pose is 0.43 m RMS from them.
+//! global_pose is on the IMU's clock (its speed's derivative fits the IMU's forward specific
+//! force at +0.01 s, correlation 0.96), and the fixes' speed fits global_pose's 0.065 s later:
+//! the fixes' stamps, not the reference, are off (`scripts/comma2k19-timing.py`; the wheel
+//! speeds fit the fixes' speed at +0.06 s with too flat a minimum to tell). In 20 s outages the smoothed solution is
 //! ≤ 2.42 m from global_pose as stamped (no more than the fixes themselves) and ≤ 0.65 m on the
 //! fixes' clock, where the 2 m is asserted.
 

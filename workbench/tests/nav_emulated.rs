@@ -400,3 +400,53 @@ fn the_stated_sigma_covers_the_true_error_in_open_sky_and_in_the_tunnel() {
         );
     }
 }
+
+/// Issue 13's bound on the attitude error, degrees.
+const ATTITUDE_LIMIT_DEG: f64 = 0.2;
+
+/// Issue 13: "attitude within 0.2°" — the smoothed roll, pitch and heading against the
+/// emulator's truth trajectory at every epoch, over several seeds (each draws its own IMU
+/// biases, GNSS error and noise). Prints per seed the worst error of each angle and where it
+/// lies (chainage; the tunnel is 95–560 m), and the 99th percentile.
+///
+/// Not met yet (docs/navigation.md, "Not done yet"): seed 1's roll is 0.23 ± 0.03° off at
+/// every epoch and seed 4's pitch reaches 0.24° in the tunnel; with exact sensors
+/// (noise scale 0) the roll is still 0.11° off everywhere, growing with speed and with the
+/// lane's offset from the left border — a systematic misfit not found yet.
+#[test]
+#[ignore = "issue 13's 0.2° at every epoch is not met: seed 1 roll 0.28°, seed 4 pitch 0.24°"]
+fn the_worst_attitude_error_over_several_seeds() {
+    let mut settings = SimSettings::default();
+    settings.lms111.enabled = false;
+    settings.lms400.enabled = false;
+    let mut worst = [0.0_f64; 3];
+    for seed in [1, 2, 3, 4, 7] {
+        let (truth, input) = emulated(&settings, seed, "attitude");
+        let traj = navigate(&input, &NavConfig::default()).unwrap();
+        let e = errors(&traj, &truth);
+        assert!(e.len() > 3000, "seed {seed}: {} epochs", e.len());
+        for (k, name) in ["roll", "pitch", "heading"].iter().enumerate() {
+            let (at, w) =
+                e.iter()
+                    .map(|x| (x.0, x.2[k]))
+                    .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            let mut v: Vec<f64> = e.iter().map(|x| x.2[k]).collect();
+            v.sort_by(f64::total_cmp);
+            eprintln!(
+                "seed {seed} {name}: worst {w:.3}° at chainage {at:.0} m, 99th percentile {:.3}°",
+                v[v.len() * 99 / 100]
+            );
+            worst[k] = worst[k].max(w);
+        }
+    }
+    eprintln!(
+        "worst over the seeds: roll {:.3}°, pitch {:.3}°, heading {:.3}°",
+        worst[0], worst[1], worst[2]
+    );
+    for (w, name) in worst.iter().zip(["roll", "pitch", "heading"]) {
+        assert!(
+            *w <= ATTITUDE_LIMIT_DEG,
+            "{name}: worst {w:.3}° over the seeds"
+        );
+    }
+}
