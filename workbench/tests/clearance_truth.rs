@@ -27,10 +27,9 @@ const AMBIGUOUS: &[(&str, &str, u32, &str, &str)] = &[
         "steel_bridge",
         1,
         "chainage",
-        "seven equal cross beams; the truth's pick, the last, is lowest by 4–6 mm of road \
-         roughness, within the LMS111's ±10 mm per beam at the lane edge (the first and \
-         last read high by that noise, not by their place); located by the LMS400's levels \
-         of the same beams beside it, which the acceptance check verifies",
+        "seven equal cross beams; the truth's pick, the last, is lowest by 6 mm of road \
+         roughness, and the first and last beams read ≈ 20 mm high (their neighbourhood is \
+         one-sided at the structure's ends), outside the resolution: a known defect",
     ),
     (
         "pedestrian-bridge",

@@ -14,7 +14,6 @@
 //! scan spacing, thinner than a window, at an unseen lane edge — makes the lane incomplete,
 //! its value an upper bound, with the speed that would have sufficed.
 
-pub mod locate;
 pub mod marks;
 pub mod passes;
 pub mod refine;
@@ -36,6 +35,9 @@ use structures::Structure;
 
 /// Beams averaged for one height, per scanner.
 pub const WINDOW: usize = 5;
+/// Minima closer than this are equal (about the refined estimate's noise), m.
+const TIE_LMS111_M: f64 = 0.004;
+const TIE_LMS400_M: f64 = 0.001;
 /// Lateral search beyond the lanes for structure detection, m.
 const DETECT_MARGIN_M: f64 = 0.0;
 /// Sections before and after a structure used for its lane layout, m.
@@ -243,16 +245,16 @@ pub const COVER_SLACK_M: f64 = 0.15;
 const CLUSTER_GAP_M: f64 = 1.0;
 
 /// A lane's minimum over `scans` (`(chainage, echoes)`), located by the lowest window and
-/// measured by [`refine::refine`]. Minima equal within the noise (identical cross beams)
-/// are told apart by their trend along the road ([`locate`]).
+/// measured by [`refine::refine`]. Equal minima (within `tie_m`, e.g. identical cross beams)
+/// resolve to the first along the road, as a surveyor reading from the entrance would.
 fn lane_minimum(
     scans: &[(f64, &[OverheadPoint])],
     right_y: f64,
     left_y: f64,
     sigma_m: f64,
+    tie_m: f64,
     refined: bool,
 ) -> Option<LaneMinimum> {
-    let window_sigma = sigma_m / (WINDOW as f64).sqrt();
     let windows: Vec<Option<(f64, f64, f64)>> = scans
         .iter()
         .map(|&(_, pts)| scan_minimum(pts, right_y, left_y, sigma_m))
@@ -289,7 +291,7 @@ fn lane_minimum(
         last_s = c.chainage_m;
     }
     if !refined {
-        return lowest_located(clusters, window_sigma, windows)
+        return first_lowest(clusters, tie_m, windows)
             .map(|lm| relocated(lm, scans, right_y, left_y));
     }
     let resolution = resolution_m(sigma_m / (WINDOW as f64).sqrt());
@@ -341,7 +343,7 @@ fn lane_minimum(
             "lane minimum candidate"
         );
     }
-    lowest_located(refined, window_sigma, windows).map(|lm| relocated(lm, scans, right_y, left_y))
+    first_lowest(refined, tie_m, windows).map(|lm| relocated(lm, scans, right_y, left_y))
 }
 
 /// Half-length of the running mean along the road that locates a minimum equalled over
@@ -389,97 +391,20 @@ fn relocated(
     lm
 }
 
-/// Half-length added to a candidate's span along the road when gathering the other
-/// scanner's scans of the same member, m (a cross beam 0.3–0.5 m wide, one LMS111 spacing).
-const MEMBER_REACH_M: f64 = 0.3;
-/// Fewest scans of the precise scanner on a member for its level to count.
-const MIN_MEMBER_SCANS: usize = 3;
-/// Farthest apart across the road the precise scanner's lowest windows on the members may
-/// lie and still be the same place on each, m.
-const MEMBER_SAME_PLACE_M: f64 = 0.2;
-
-/// Among `candidates` within `resolution_m` of the lowest, the one whose member the precise
-/// scanner (`scans`, its lowest windows `per_scan`) finds lowest, when it saw every one of
-/// them by at least [`MIN_MEMBER_SCANS`] scans at the same place across the road, with its
-/// height from the precise level and the mean offset of the two; `None` when fewer than two
-/// are equal or the precise scanner cannot rank them.
-fn ranked_by(
-    candidates: &[Candidate],
-    scans: &[(f64, &[OverheadPoint])],
-    per_scan: &[Option<(f64, f64, f64)>],
-    resolution_m: f64,
-) -> Option<Candidate> {
-    let lowest = candidates.iter().map(|c| c.h_m).fold(f64::MAX, f64::min);
-    let equal: Vec<&Candidate> = candidates
-        .iter()
-        .filter(|c| c.h_m <= lowest + resolution_m)
-        .collect();
-    if equal.len() < 2 {
-        return None;
-    }
-    let mut levels: Vec<(f64, f64)> = Vec::with_capacity(equal.len());
-    for c in &equal {
-        let (from, to) = (c.span_m[0] - MEMBER_REACH_M, c.span_m[1] + MEMBER_REACH_M);
-        let on: Vec<(f64, f64)> = scans
-            .iter()
-            .zip(per_scan)
-            .filter(|((s, _), _)| (from..=to).contains(s))
-            .filter_map(|(_, w)| w.map(|(h, y, _)| (h, y)))
-            .collect();
-        let low = on.iter().map(|p| p.0).fold(f64::MAX, f64::min);
-        // The member's own echoes: within the refinement's reach of its lowest window.
-        let member: Vec<&(f64, f64)> = on
-            .iter()
-            .filter(|p| p.0 <= low + refine::MAX_ABOVE_M)
-            .collect();
-        if member.len() < MIN_MEMBER_SCANS {
-            return None;
-        }
-        let n = member.len() as f64;
-        levels.push((
-            member.iter().map(|p| p.0).sum::<f64>() / n,
-            member.iter().map(|p| p.1).sum::<f64>() / n,
-        ));
-    }
-    let (ylo, yhi) = levels
-        .iter()
-        .fold((f64::MAX, f64::MIN), |a, l| (a.0.min(l.1), a.1.max(l.1)));
-    if yhi - ylo > MEMBER_SAME_PLACE_M {
-        return None;
-    }
-    let k = (0..levels.len()).min_by(|&a, &b| levels[a].0.total_cmp(&levels[b].0))?;
-    // The lowest member's level carried to the candidates' place by the mean offset between
-    // the two scanners over all equal members: the coarse scanner's noise averaged over
-    // them rather than taken from the one member.
-    let offset = equal
-        .iter()
-        .zip(&levels)
-        .map(|(c, l)| c.h_m - l.0)
-        .sum::<f64>()
-        / equal.len() as f64;
-    let best = **equal.get(k)?;
-    Some(Candidate {
-        h_m: levels[k].0 + offset,
-        ..best
-    })
-}
-
 /// Smallest difference between two estimates of error `one_sigma_m` each that is a real one
 /// at 95 %: 2σ of their difference, `2·√2·σ`.
 fn resolution_m(one_sigma_m: f64) -> f64 {
     2.0 * std::f64::consts::SQRT_2 * one_sigma_m
 }
 
-/// The candidate where the minimum is: among those within the resolution of the lowest
-/// (2√2 of `sigma_m`, each candidate's standard error), the lowest read against the
-/// candidates' trend along the road ([`locate::located`]).
-fn lowest_located(
+/// The first of `candidates` (in chainage order) within `tie_m` of the lowest.
+fn first_lowest(
     candidates: Vec<Candidate>,
-    sigma_m: f64,
+    tie_m: f64,
     per_scan: Vec<Option<(f64, f64, f64)>>,
 ) -> Option<LaneMinimum> {
-    let members: Vec<(f64, f64)> = candidates.iter().map(|c| (c.chainage_m, c.h_m)).collect();
-    let best = *candidates.get(locate::located(&members, sigma_m, resolution_m(sigma_m))?)?;
+    let lowest = candidates.iter().map(|c| c.h_m).fold(f64::MAX, f64::min);
+    let best = *candidates.iter().find(|c| c.h_m <= lowest + tie_m)?;
     Some(LaneMinimum {
         best,
         candidates,
@@ -809,8 +734,8 @@ fn structure_clearance(
             let (left, right) = (rl.left_y_m, rl.right_y_m);
             // The LMS400's window means are already precise (3 mm σ, 1 cm spacing); the
             // LMS111's need the second stage.
-            let best111 = lane_minimum(&scans111, right, left, sigma111, true);
-            let best400 = lane_minimum(&scans400, right, left, sigma400, false);
+            let best111 = lane_minimum(&scans111, right, left, sigma111, TIE_LMS111_M, true);
+            let best400 = lane_minimum(&scans400, right, left, sigma400, TIE_LMS400_M, false);
             // The LMS400 wins where it sees; the LMS111 only where the LMS400 does not reach.
             let (found, scanner) = match (&best400, &best111) {
                 (Some(a), Some(b)) => {
@@ -826,19 +751,6 @@ fn structure_clearance(
                 (None, None) => return Err(rl.lane),
             };
             let mut best = found.best;
-            // Members the LMS111 cannot tell apart at the lane's minimum (identical cross
-            // beams, its extrapolation to the lane edge ±10 mm) are ranked by the LMS400's
-            // levels of the same members beside it, ten times as precise.
-            if let (Scanner::Lms111, Some(precise)) = (scanner, &best400) {
-                if let Some(c) = ranked_by(
-                    &found.candidates,
-                    &scans400,
-                    &precise.per_scan,
-                    resolution_m(sigma111 / (WINDOW as f64).sqrt()),
-                ) {
-                    best = c;
-                }
-            }
             // A calibrated LMS111 beam keeps the reference's systematic error (the LMS400's
             // bound), not the datasheet's ±30 mm.
             let calibrated = cal
@@ -1057,22 +969,11 @@ mod tests {
     }
 
     #[test]
-    fn equal_beams_are_told_apart_by_their_trend() {
-        // Two candidates: the lowest. A row of five sloping down the road by 2 mm each,
-        // noise making the second lowest measured: the last, where the trend is lowest.
+    fn the_first_lowest_within_the_tie_is_reported() {
         let c = vec![at(5.003, 1.0, [1.0, 1.0]), at(5.000, 4.0, [4.0, 4.0])];
-        let m = lowest_located(c, 0.005, vec![]).unwrap();
-        assert_eq!(m.best.chainage_m, 4.0);
-        let noise = [0.0, -0.009, 0.004, 0.002, -0.001];
-        let c: Vec<Candidate> = (0..5)
-            .map(|k| {
-                let s = 1.0 + 3.0 * k as f64;
-                at(5.0 - 0.002 * k as f64 + noise[k], s, [s, s])
-            })
-            .collect();
-        assert_eq!(
-            lowest_located(c, 0.005, vec![]).unwrap().best.chainage_m,
-            13.0
-        );
+        let m = first_lowest(c, 0.004, vec![]).unwrap();
+        assert_eq!(m.best.chainage_m, 1.0);
+        let c = vec![at(5.010, 1.0, [1.0, 1.0]), at(5.000, 4.0, [4.0, 4.0])];
+        assert_eq!(first_lowest(c, 0.004, vec![]).unwrap().best.chainage_m, 4.0);
     }
 }

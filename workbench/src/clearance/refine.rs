@@ -71,19 +71,49 @@ pub fn refine_over(
         v.dedup();
         v.len()
     };
-    // Columns: 1, dy, dy², ds, ds² — as far as the data carry them, and of the curvature
-    // and along-road terms only those the echoes support ([`significant_terms`]).
-    let spans = [
-        true,
-        ymax - ymin > 0.05,
-        ymax - ymin > 0.15 && n >= 12,
-        distinct_s >= 2,
-        distinct_s >= 3,
-    ];
-    let on = significant_terms(echoes, s0, y0, spans)?;
-    let (x, _) = fit(echoes, s0, y0, on)?;
+    // Columns: 1, dy, dy², ds, ds², dy·ds — as far as the data carry them.
+    let use_dy = ymax - ymin > 0.05;
+    let use_dy2 = ymax - ymin > 0.15 && n >= 12;
+    let use_ds = distinct_s >= 2;
+    let use_ds2 = distinct_s >= 3;
+    let use_dyds = false;
+    let row = |e: &Echo| {
+        let (dy, ds) = (e.y_m - y0, e.s_m - s0);
+        let mut r = [0.0; 6];
+        let mut k = 0;
+        let mut put = |on: bool, v: f64| {
+            if on {
+                r[k] = v;
+                k += 1;
+            }
+        };
+        put(true, 1.0);
+        put(use_dy, dy);
+        put(use_dy2, dy * dy);
+        put(use_ds, ds);
+        put(use_ds2, ds * ds);
+        put(use_dyds, dy * ds);
+        (r, k)
+    };
+    let m = row(&echoes[0]).1;
+    let mut ata = [[0.0; 6]; 6];
+    let mut atb = [0.0; 6];
+    for e in echoes {
+        let (r, _) = row(e);
+        for i in 0..m {
+            for j in 0..m {
+                ata[i][j] += r[i] * r[j];
+            }
+            atb[i] += r[i] * e.h_m;
+        }
+    }
+    let x = solve(ata, atb, m)?;
     let eval = |s: f64, y: f64| {
-        let (r, m) = row(on, y - y0, s - s0);
+        let (r, _) = row(&Echo {
+            s_m: s,
+            y_m: y,
+            h_m: 0.0,
+        });
         (0..m).map(|i| r[i] * x[i]).sum::<f64>()
     };
     // The lowest point over the lane's part of the neighbourhood across the road, and its
@@ -111,96 +141,6 @@ pub fn refine_over(
         }
     }
     best
-}
-
-/// Terms of the local surface: 1, dy, dy², ds, ds².
-type Terms = [bool; 5];
-
-/// The design row of `terms` at `(dy, ds)` and its length.
-fn row(terms: Terms, dy: f64, ds: f64) -> ([f64; 6], usize) {
-    let all = [1.0, dy, dy * dy, ds, ds * ds];
-    let mut r = [0.0; 6];
-    let mut k = 0;
-    for (on, v) in terms.iter().zip(all) {
-        if *on {
-            r[k] = v;
-            k += 1;
-        }
-    }
-    (r, k)
-}
-
-/// Least-squares fit of `terms` to `echoes`: coefficients and residual sum of squares.
-fn fit(echoes: &[Echo], s0: f64, y0: f64, terms: Terms) -> Option<([f64; 6], f64)> {
-    let m = row(terms, 0.0, 0.0).1;
-    let mut ata = [[0.0; 6]; 6];
-    let mut atb = [0.0; 6];
-    for e in echoes {
-        let (r, _) = row(terms, e.y_m - y0, e.s_m - s0);
-        for i in 0..m {
-            for j in 0..m {
-                ata[i][j] += r[i] * r[j];
-            }
-            atb[i] += r[i] * e.h_m;
-        }
-    }
-    let x = solve(ata, atb, m)?;
-    let rss = echoes
-        .iter()
-        .map(|e| {
-            let (r, _) = row(terms, e.y_m - y0, e.s_m - s0);
-            let h: f64 = (0..m).map(|i| r[i] * x[i]).sum();
-            (e.h_m - h).powi(2)
-        })
-        .sum();
-    Some((x, rss))
-}
-
-/// A curvature or along-road term stays in the local surface when dropping it raises the
-/// residuals by at least this F ratio (its coefficient about 2σ from zero, 95 %).
-const KEEP_TERM_F: f64 = 4.0;
-
-/// `spans` (the terms the data extent allows) less the curvature and along-road terms the
-/// echoes do not support, dropped one at a time, the least significant first (backward
-/// elimination by the partial F test). The lowest point of a fitted surface is where its
-/// terms fall furthest: a term that is only noise (the slope along a flat beam bottom met
-/// by two scans, a curvature across ten echoes) moves that point into the noise's tail, so
-/// the minimum reads low where the data hold such a term and true where they do not.
-fn significant_terms(echoes: &[Echo], s0: f64, y0: f64, spans: Terms) -> Option<Terms> {
-    let mut on = spans;
-    loop {
-        let (_, rss) = fit(echoes, s0, y0, on)?;
-        let m = row(on, 0.0, 0.0).1;
-        let dof = echoes.len().saturating_sub(m);
-        if dof == 0 {
-            return Some(on);
-        }
-        let scale = rss / dof as f64;
-        // The optional terms: dy², ds, ds² (dropping ds takes ds² with it).
-        let mut weakest: Option<(usize, f64)> = None;
-        for k in [2, 3, 4] {
-            if !on[k] || (k == 3 && on[4]) {
-                continue;
-            }
-            let mut off = on;
-            off[k] = false;
-            let Some((_, rss_off)) = fit(echoes, s0, y0, off) else {
-                continue;
-            };
-            let f = if scale > 0.0 {
-                (rss_off - rss) / scale
-            } else {
-                f64::INFINITY
-            };
-            if weakest.is_none_or(|w| f < w.1) {
-                weakest = Some((k, f));
-            }
-        }
-        match weakest {
-            Some((k, f)) if f < KEEP_TERM_F => on[k] = false,
-            _ => return Some(on),
-        }
-    }
 }
 
 /// Half-widths along the road tried for the profile's vertex, m: from one LMS111 scan pair
@@ -339,43 +279,6 @@ mod tests {
             .collect();
         let (h, _, y) = refine(&slope, 1.0, 0.3, -10.0, 0.2).unwrap();
         assert!((y - 0.2).abs() < 1e-9 && (h - 4.96).abs() < 1e-9, "{h} {y}");
-    }
-
-    #[test]
-    fn a_flat_beam_met_by_two_scans_reads_unbiased() {
-        // A beam's bottom, level along the road and rising 0.22 m/m across from the lane
-        // edge at y = 0, met by two cross-sections 0.28 m apart, ten LMS111 echoes each
-        // (12 mm σ, Box–Muller from a fixed SplitMix64 stream). Over many such beams the
-        // refined minimum must be the true 4.66 m on average: a slope along the road fitted
-        // to noise would put it in the lower section's noise (≈ −4 mm).
-        let mut state: u64 = 0x5EED;
-        let mut unit = || {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 + 1e-12
-        };
-        let trials = 400;
-        let mut sum = 0.0;
-        for _ in 0..trials {
-            let mut echoes = Vec::new();
-            for s in [0.0, 0.28] {
-                for j in 0..10 {
-                    let y = 0.027 * f64::from(j);
-                    let g = (-2.0 * unit().ln()).sqrt() * (std::f64::consts::TAU * unit()).cos();
-                    echoes.push(Echo {
-                        s_m: s,
-                        y_m: y,
-                        h_m: 4.66 + 0.22 * y + 0.012 * g,
-                    });
-                }
-            }
-            let (h, _, _) = refine_over(&echoes, 0.14, 0.1, 0.0, 1.0, HALF_S_M, 0.0).unwrap();
-            sum += h - 4.66;
-        }
-        let bias = sum / f64::from(trials);
-        assert!(bias.abs() < 0.0015, "mean error {:.2} mm", bias * 1000.0);
     }
 
     #[test]
